@@ -1,0 +1,43 @@
+"""redres: redundancy resolution for robot manipulators.
+
+Quick use::
+
+    import redres
+    scenario = redres.load_scenario("paper-circle")
+    problem = redres.build_problem(scenario)
+    result = redres.resolve(problem, method="pattern_search")
+    check = redres.verify_trajectory(scenario, result.trajectory)
+"""
+
+from redres.errors import RedresError, ScenarioError, UnknownNameError
+from redres.methods import method_names, resolve
+from redres.problem import Problem, StepProblem, build_problem
+from redres.result import Result, Status, StepRecord
+from redres.robots import PlanarRobot, Robot
+from redres.scenario import Scenario
+from redres.scenario_file import builtin_names, load_scenario, parse_scenario
+from redres.verify import Verification, verify_trajectory
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "PlanarRobot",
+    "Problem",
+    "RedresError",
+    "Result",
+    "Robot",
+    "Scenario",
+    "ScenarioError",
+    "Status",
+    "StepProblem",
+    "StepRecord",
+    "UnknownNameError",
+    "Verification",
+    "build_problem",
+    "builtin_names",
+    "load_scenario",
+    "method_names",
+    "parse_scenario",
+    "resolve",
+    "verify_trajectory",
+]

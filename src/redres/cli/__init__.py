@@ -1,0 +1,46 @@
+"""The ``redres`` command line.
+
+One module per subcommand family, each with ``register(subparsers)`` that adds its parsers and
+sets ``handler`` on them; this module assembles them and maps errors to exit codes.
+
+Exit codes: 0 every pose met, 1 the solve stopped at a pose it could not meet (files still
+written) or was interrupted, 2 invalid input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from redres.cli import catalog, run
+from redres.cli.common import EXIT_INPUT, EXIT_UNMET, Parser
+from redres.errors import RedresError
+
+SUBCOMMAND_MODULES = [run, catalog]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = Parser(prog="redres", description="Redundancy resolution of robot manipulators.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for module in SUBCOMMAND_MODULES:
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``redres`` console script; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        code: int = args.handler(args)
+        return code
+    except RedresError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return EXIT_UNMET
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,42 @@
+"""``redres scenarios``, ``redres show NAME`` and ``redres methods``: what is available."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from redres.cli.common import EXIT_OK
+from redres.methods import METHODS, method_names
+from redres.scenario_file import builtin_names, builtin_text, load_scenario
+
+
+def register(sub: Any) -> None:
+    sub.add_parser("scenarios", help="list the built-in scenarios").set_defaults(
+        handler=cmd_scenarios
+    )
+    show = sub.add_parser("show", help="print a built-in scenario as TOML")
+    show.add_argument("name")
+    show.set_defaults(handler=cmd_show)
+    sub.add_parser("methods", help="list the methods").set_defaults(handler=cmd_methods)
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    for name in builtin_names():
+        scenario = load_scenario(name)
+        print(
+            f"{name}: {scenario.robot.n_joints}-joint {scenario.robot.kind} arm, "
+            f"{scenario.n_poses} poses, {len(scenario.obstacles)} obstacle(s), "
+            f"d0 = {scenario.clearance.min_distance} m"
+        )
+    return EXIT_OK
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    print(builtin_text(args.name), end="")
+    return EXIT_OK
+
+
+def cmd_methods(args: argparse.Namespace) -> int:
+    for name in method_names():
+        print(f"{name}: {METHODS[name].summary}")
+    return EXIT_OK

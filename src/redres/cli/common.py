@@ -1,0 +1,53 @@
+"""Pieces every subcommand shares: exit codes, the parser class, scenario loading."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import FrameType
+
+from redres.errors import ScenarioError, UnknownNameError
+from redres.methods import METHODS, method_names
+from redres.scenario import Scenario
+from redres.scenario_file import load_scenario
+
+EXIT_OK, EXIT_UNMET, EXIT_INPUT = 0, 1, 2
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with exit code 2 and a one-line message for usage errors."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_INPUT, f"error: {message} (see '{self.prog} --help')\n")
+
+
+def load_with_method(name: str, method: str | None) -> tuple[Scenario, str]:
+    """Load a scenario and pick the method (``--method`` or the scenario's), checking both."""
+    scenario = load_scenario(name)
+    chosen = method or scenario.solver.method
+    if chosen not in METHODS:
+        if method is None:
+            raise ScenarioError(
+                scenario.source,
+                "solver.method",
+                f"unknown method (valid: {', '.join(method_names())})",
+                chosen,
+            )
+        raise UnknownNameError("method", chosen, METHODS)
+    return scenario, chosen
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt
+
+
+@contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Turn SIGTERM into KeyboardInterrupt, so a killed run stops like Ctrl-C does."""
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -1,0 +1,58 @@
+"""``redres run``: solve one scenario with one method and write the result folder."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from redres.cli.common import EXIT_OK, EXIT_UNMET, load_with_method, sigterm_as_interrupt
+from redres.methods import method_names
+from redres.runner import Run, run_scenario
+
+
+def register(sub: Any) -> None:
+    run = sub.add_parser("run", help="solve a scenario; write trajectory.csv and summary.json")
+    run.add_argument(
+        "scenario",
+        nargs="?",
+        default="paper-circle",
+        help="a TOML file or a built-in name (default: paper-circle)",
+    )
+    run.add_argument("--method", help=f"one of: {', '.join(method_names())}")
+    run.add_argument("--out", type=Path, help="result folder (default results/<scenario>-<method>)")
+    run.add_argument(
+        "--keep-going",
+        action="store_true",
+        help="carry on past poses that cannot be met, marking them in the outputs",
+    )
+    run.set_defaults(handler=cmd_run)
+
+
+def print_run(run: Run, out_dir: Path) -> None:
+    """The short summary printed after a run."""
+    s = run.summary
+    clearance = s["min_clearance_m"]
+    verdict = "yes" if s["verified"] else "NO: " + "; ".join(s["verification_failures"][:3])
+    lines = [
+        f"scenario {s['scenario']}, method {s['method']}: {s['status']} - {s['message']}",
+        f"  poses met        {s['solved_poses']} / {s['poses']}",
+        f"  joint motion     sum|dq| = {s['total_displacement_l1']:.4f} rad, "
+        f"sum||dq|| = {s['total_displacement_l2']:.4f} rad",
+        f"  max pose error   {s['max_position_error_m'] * 1e3:.4f} mm, "
+        f"{s['max_orientation_error_deg']:.4f} deg",
+        "  min clearance    " + ("n/a" if clearance is None else f"{clearance * 1e3:.3f} mm"),
+        f"  evaluations      {s['function_evaluations']}   wall time {s['wall_time_s']:.2f} s",
+        "  verified         " + verdict,
+        f"  written to       {out_dir}",
+    ]
+    print("\n".join(lines))
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    scenario, method = load_with_method(args.scenario, args.method)
+    out_dir = args.out or Path("results") / f"{scenario.name}-{method}"
+    with sigterm_as_interrupt():
+        run = run_scenario(scenario, method, out_dir=out_dir, keep_going=args.keep_going)
+    print_run(run, out_dir)
+    return EXIT_OK if run.result.success else EXIT_UNMET

@@ -1,0 +1,75 @@
+"""Exceptions raised by redres.
+
+Every error the library raises on purpose derives from :class:`RedresError`, so a caller can
+catch one type. A solver that cannot meet the constraints does not raise: it returns a
+:class:`~redres.result.Result` with ``success=False`` and the pose where it stopped.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class RedresError(Exception):
+    """Root of every exception redres raises on purpose."""
+
+
+class ScenarioError(RedresError):
+    """A scenario file or value is invalid.
+
+    The message has the form ``FILE: KEY: PROBLEM (got VALUE)`` so that it fits on one line
+    and names the file, the key and the bad value.
+    """
+
+    def __init__(self, source: str, key: str, problem: str, value: object = None) -> None:
+        self.source = source
+        self.key = key
+        self.problem = problem
+        self.value = value
+        got = "" if value is None else f" (got {value!r})"
+        where = f"{source}: " if source else ""
+        super().__init__(f"{where}{key}: {problem}{got}")
+
+
+class UnknownNameError(RedresError, KeyError):
+    """An unknown method, option or built-in name; the message lists the valid names."""
+
+    def __init__(self, kind: str, name: str, valid: Iterable[str]) -> None:
+        valid_list = sorted(valid)
+        self.kind = kind
+        self.name = name
+        self.valid = valid_list
+        super().__init__(unknown_name_message(kind, name, valid_list))
+
+    def __str__(self) -> str:  # KeyError would quote the message otherwise
+        return str(self.args[0])
+
+
+class MissingExtraError(RedresError, ImportError):
+    """An optional dependency is not installed; the message names the extra to install."""
+
+    def __init__(self, package: str, extra: str, purpose: str) -> None:
+        super().__init__(
+            f"{purpose} needs the optional package {package!r}: pip install 'redres[{extra}]'"
+        )
+
+
+class UnsupportedRobotError(RedresError):
+    """A method cannot handle the problem's robot (e.g. a closed form made for planar arms)."""
+
+
+def unknown_name_message(kind: str, name: str, valid: list[str]) -> str:
+    """Message for an unknown name, with the closest valid one suggested."""
+    close = difflib.get_close_matches(name, valid, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"unknown {kind} {name!r}{hint} (valid: {', '.join(valid)})"
+
+
+class OptionError(RedresError, ValueError):
+    """A method option has a value of the wrong type or outside its choices."""
+
+    def __init__(self, name: str, value: object, expected: str) -> None:
+        self.name = name
+        self.value = value
+        super().__init__(f"option {name!r} must be {expected} (got {value!r})")

@@ -1,0 +1,1 @@
+"""Files at the edge: trajectory CSV, per-pose records, summary JSON, atomic writes."""

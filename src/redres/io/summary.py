@@ -1,0 +1,49 @@
+"""``summary.json``: the figures of a run, computed by the independent verifier."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from redres.result import Result
+from redres.scenario import Scenario
+from redres.verify import Verification
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def summary_dict(
+    scenario: Scenario, result: Result, verification: Verification, options: dict[str, Any]
+) -> dict[str, Any]:
+    """The summary of a run. Errors and clearance come from the verification, not the solver."""
+    return {
+        "scenario": scenario.name,
+        "method": result.method,
+        "success": result.success,
+        "status": result.status.value,
+        "message": result.message,
+        "poses": scenario.n_poses,
+        "solved_poses": result.solved_poses,
+        "failed_pose": result.failed_pose,
+        "unmet_poses": [r.pose for r in result.steps if not r.met],
+        "total_displacement_l1": result.total_displacement_l1,
+        "total_displacement_l2": result.total_displacement_l2,
+        "max_position_error_m": verification.max_position_error_m,
+        "max_orientation_error_deg": math.degrees(verification.max_orientation_error_rad),
+        "min_clearance_m": _finite_or_none(verification.min_clearance_m),
+        "max_step_box_ratio": verification.max_step_ratio,
+        "function_evaluations": result.function_evaluations,
+        "wall_time_s": result.wall_time_s,
+        "verified": verification.ok,
+        "verification_failures": list(verification.failures[:20]),
+        "seed": scenario.seed,
+        "options": options,
+        "info": result.info,
+    }
+
+
+def summary_json(summary: dict[str, Any]) -> str:
+    return json.dumps(summary, indent=2, default=str) + "\n"

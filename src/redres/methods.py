@@ -1,0 +1,102 @@
+"""The front door: :func:`resolve` runs a named method on a problem.
+
+Like ``scipy.optimize.minimize(method=...)``: each method has a name, an options dataclass and
+a runner. An unknown method or option is an error listing the valid names.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from redres.errors import UnknownNameError
+from redres.options import build_options
+from redres.problem import Problem
+from redres.result import Result
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Settings every method shares.
+
+    Attributes:
+        seed: seed of the ``numpy.random.Generator`` handed to the method.
+        keep_going: carry on past a pose that cannot be met.
+        on_step: called with the partial result after each pose (sequential methods).
+    """
+
+    seed: int = 0
+    keep_going: bool = False
+    on_step: Callable[[Result], None] | None = None
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered method: its options type and how to run it."""
+
+    name: str
+    options_type: type
+    run: Callable[[Problem, Any, RunSettings], Result]
+    summary: str
+    uses_step_box: bool = True
+    """Whether the method imposes the per-step box (verification checks it only then)."""
+
+
+METHODS: dict[str, Method] = {}
+
+
+def register(method: Method) -> None:
+    """Add a method to the registry (used by the solver modules)."""
+    METHODS[method.name] = method
+
+
+def method_names() -> list[str]:
+    return sorted(METHODS)
+
+
+def get_method(name: str) -> Method:
+    if name not in METHODS:
+        raise UnknownNameError("method", name, METHODS)
+    return METHODS[name]
+
+
+def make_options(method: str, options: Mapping[str, Any] | None = None) -> Any:
+    """The options dataclass of ``method`` built from ``options`` (validated)."""
+    spec = get_method(method)
+    return build_options(spec.options_type, options or {}, method)
+
+
+def resolve(
+    problem: Problem,
+    method: str = "pattern_search",
+    options: Mapping[str, Any] | None = None,
+    *,
+    seed: int = 0,
+    keep_going: bool = False,
+    on_step: Callable[[Result], None] | None = None,
+) -> Result:
+    """Resolve the redundancy of ``problem`` with ``method``.
+
+    Args:
+        problem: the whole-path problem (see :func:`redres.problem.build_problem`).
+        method: one of :func:`method_names`.
+        options: method options by name (see each method's options dataclass).
+        seed: seed for the method's random generator.
+        keep_going: carry on past poses that cannot be met.
+        on_step: callback with the partial result after each pose.
+    """
+    spec = get_method(method)
+    opts: Any = build_options(spec.options_type, options or {}, method)
+    return spec.run(problem, opts, RunSettings(seed, keep_going, on_step))
+
+
+# Each module registers its methods when imported; they import this module, so they are loaded
+# last, once Method and register exist.
+METHOD_MODULES = [
+    "redres.solvers.pattern_search.method",
+]
+
+for _module in METHOD_MODULES:
+    importlib.import_module(_module)

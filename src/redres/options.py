@@ -1,0 +1,79 @@
+"""Building a method's options dataclass from a plain mapping, with validation.
+
+Unknown names raise :class:`~redres.errors.UnknownNameError` listing the valid ones; values of
+the wrong type or outside a ``Literal`` raise :class:`~redres.errors.OptionError`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+from redres.errors import OptionError, UnknownNameError
+
+T = TypeVar("T")
+
+
+def build_options(cls: type[T], values: Mapping[str, Any], method: str) -> T:
+    """Instantiate the dataclass ``cls`` from ``values``, checking names and types."""
+    if isinstance(values, cls):
+        return values
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    checked: dict[str, Any] = {}
+    for name, value in values.items():
+        if name not in names:
+            raise UnknownNameError(f"option of method {method!r}:", name, names)
+        checked[name] = _check(name, value, hints[name])
+    return cls(**checked)
+
+
+def _check(name: str, value: Any, hint: Any) -> Any:
+    allowed = _unwrap(hint)
+    errors = []
+    for kind in allowed:
+        if kind is type(None):
+            if value is None:
+                return None
+            continue
+        if typing.get_origin(kind) is typing.Literal:
+            choices = typing.get_args(kind)
+            if value in choices and not isinstance(value, bool):
+                return value
+            errors.append(f"one of {', '.join(map(repr, choices))}")
+            continue
+        if kind is bool:
+            if isinstance(value, bool):
+                return value
+            errors.append("true or false")
+        elif kind is int:
+            if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
+                return value
+            errors.append("a non-negative integer")
+        elif kind is float:
+            if (
+                isinstance(value, int | float)
+                and not isinstance(value, bool)
+                and (value > 0 or math.isinf(value) or value == 0)
+            ):
+                return float(value)
+            errors.append("a non-negative number")
+        elif kind is str:
+            if isinstance(value, str):
+                return value
+            errors.append("a string")
+    raise OptionError(name, value, " or ".join(errors))
+
+
+def _unwrap(hint: Any) -> tuple[Any, ...]:
+    origin = typing.get_origin(hint)
+    if origin is typing.Union or origin is types.UnionType:
+        out: list[Any] = []
+        for arg in typing.get_args(hint):
+            out.extend(_unwrap(arg))
+        return tuple(out)
+    return (hint,)

@@ -1,0 +1,135 @@
+"""Running a scenario end to end: problem, method, independent verification, output files.
+
+This is what the CLI calls. The verdict it reports is the verifier's: a method whose result
+the verification rejects is reported with status ``rejected``, never as a success.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from redres.io.atomic import write_text_atomic
+from redres.io.summary import summary_dict, summary_json
+from redres.io.trajectory import steps_csv, write_trajectory
+from redres.methods import get_method, make_options, resolve
+from redres.problem import build_problem
+from redres.result import Result, Status
+from redres.scenario import Scenario
+from redres.verify import Verification, verify_trajectory
+
+CHECKPOINT_INTERVAL_S = 1.0
+
+
+@dataclass(frozen=True)
+class Run:
+    """A finished (or stopped) run: the result, its verification and its summary."""
+
+    scenario: Scenario
+    result: Result
+    verification: Verification
+    summary: dict[str, Any]
+
+
+def options_as_dict(options: Any) -> dict[str, Any]:
+    """An options dataclass as a plain dict (for ``summary.json``)."""
+    if dataclasses.is_dataclass(options) and not isinstance(options, type):
+        return dataclasses.asdict(options)
+    return {}
+
+
+def verify_result(scenario: Scenario, result: Result, check_box: bool = True) -> Verification:
+    """Verify ``result`` against ``scenario``; a complete trajectory is expected on success."""
+    return verify_trajectory(
+        scenario,
+        result.trajectory,
+        check_box=check_box,
+        expect_complete=result.status is Status.SUCCESS,
+    )
+
+
+def checked(
+    scenario: Scenario, result: Result, check_box: bool = True
+) -> tuple[Result, Verification]:
+    """The result with its status downgraded to ``rejected`` if the verification fails."""
+    verification = verify_result(scenario, result, check_box)
+    if result.success and not verification.ok:
+        result = dataclasses.replace(
+            result,
+            status=Status.REJECTED,
+            message=f"verification rejected the trajectory: {verification.failures[0]}",
+        )
+    return result, verification
+
+
+def write_outputs(out_dir: Path, run: Run) -> None:
+    """Write ``trajectory.csv``, ``steps.csv`` and ``summary.json`` atomically."""
+    write_trajectory(out_dir / "trajectory.csv", run.result.trajectory)
+    write_text_atomic(out_dir / "steps.csv", steps_csv(run.result.steps))
+    write_text_atomic(out_dir / "summary.json", summary_json(run.summary))
+
+
+def run_scenario(
+    scenario: Scenario,
+    method: str | None = None,
+    options: Mapping[str, Any] | None = None,
+    *,
+    out_dir: str | os.PathLike[str] | None = None,
+    keep_going: bool = False,
+    on_progress: Callable[[Result], None] | None = None,
+) -> Run:
+    """Solve ``scenario`` with ``method`` (default: the scenario's), verify, and write files.
+
+    With ``out_dir``, partial outputs are written at most every ``CHECKPOINT_INTERVAL_S`` while
+    the method runs, so an interrupted run leaves its last complete state on disk.
+    """
+    method = method or scenario.solver.method
+    spec = get_method(method)
+    opts_source = (
+        options
+        if options is not None
+        else (scenario.solver.options if method == scenario.solver.method else {})
+    )
+    opts = make_options(method, opts_source)
+    options_dict = options_as_dict(opts)
+    check_box = getattr(spec, "uses_step_box", True)
+    last_write = [time.monotonic()]
+
+    def make_run(result: Result) -> Run:
+        result, verification = checked(scenario, result, check_box)
+        return Run(
+            scenario,
+            result,
+            verification,
+            summary_dict(scenario, result, verification, options_dict),
+        )
+
+    def on_step(partial: Result) -> None:
+        if on_progress is not None:
+            on_progress(partial)
+        if out_dir is not None and time.monotonic() - last_write[0] >= CHECKPOINT_INTERVAL_S:
+            stopped = dataclasses.replace(
+                partial,
+                status=Status.INTERRUPTED,
+                message=f"in progress: {len(partial.steps)} of {partial.n_poses} poses",
+            )
+            write_outputs(Path(out_dir), make_run(stopped))
+            last_write[0] = time.monotonic()
+
+    result = resolve(
+        build_problem(scenario),
+        method,
+        opts,
+        seed=scenario.seed,
+        keep_going=keep_going,
+        on_step=on_step,
+    )
+    run = make_run(result)
+    if out_dir is not None:
+        write_outputs(Path(out_dir), run)
+    return run

@@ -1,0 +1,278 @@
+"""Reading scenario files (TOML) and the built-in scenarios into :class:`Scenario` objects.
+
+The schema is documented in the README; every field is validated here, at load time, so a
+bad file fails before any solving with a one-line message naming the file, the key and the
+value.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from redres.errors import OptionError, ScenarioError, UnknownNameError
+from redres.obstacles import CircleObstacle
+from redres.paths import circle_path, line_path
+from redres.scenario import (
+    ClearanceSpec,
+    RobotSpec,
+    Scenario,
+    SolverSpec,
+    ToleranceSpec,
+)
+from redres.schema import Table, check_number
+
+_TOP_KEYS = ("name", "seed", "robot", "path", "tolerance", "obstacles", "clearance", "solver")
+
+
+def builtin_names() -> list[str]:
+    """Names of the scenarios shipped with redres."""
+    folder = resources.files("redres") / "scenarios"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def builtin_text(name: str) -> str:
+    """The TOML text of a built-in scenario."""
+    if name not in builtin_names():
+        raise UnknownNameError("scenario", name, builtin_names())
+    return (resources.files("redres") / "scenarios" / f"{name}.toml").read_text(encoding="utf-8")
+
+
+def load_scenario(name_or_path: str | os.PathLike[str] = "paper-circle") -> Scenario:
+    """Load a scenario from a TOML file, or a built-in scenario by name."""
+    text_name = os.fspath(name_or_path)
+    path = Path(text_name)
+    if not path.exists() and not text_name.endswith(".toml") and os.sep not in text_name:
+        return parse_scenario(builtin_text(text_name), source=f"<builtin {text_name}>")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(text_name, "<file>", "no such file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ScenarioError(text_name, "<file>", f"cannot be read: {error}") from None
+    return parse_scenario(text, source=text_name, base_dir=path.parent)
+
+
+def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = None) -> Scenario:
+    """Parse and validate scenario TOML text."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(source, "<toml>", f"invalid TOML: {error}") from None
+    root = Table(source, "", data)
+    root.reject_unknown(_TOP_KEYS)
+    robot = _robot(root.table("robot"))
+    targets = _path(root.table("path"), base_dir or Path.cwd())
+    tolerance = _tolerance(root.table("tolerance"))
+    obstacles = _obstacles(root)
+    clearance = _clearance(root.table("clearance", None) if root.has("clearance") else None, robot)
+    solver = _solver(root.table("solver", {}), robot)
+    seed = root.integer("seed", 0, at_least=0)
+    name = root.string("name", default=Path(source).stem if base_dir else source)
+    return Scenario(
+        name=name,
+        robot=robot,
+        targets=targets,
+        tolerance=tolerance,
+        obstacles=obstacles,
+        clearance=clearance,
+        solver=solver,
+        seed=seed,
+        source=source,
+    )
+
+
+def _robot(table: Table) -> RobotSpec:
+    table.reject_unknown(("kind", "link_lengths", "base", "initial_joints", "joint_limits"))
+    table.string("kind", ("planar",), default="planar")
+    lengths = table.numbers("link_lengths", min_length=3, above=0.0)
+    base = table.numbers("base", [0.0, 0.0], length=2)
+    initial = table.numbers("initial_joints", length=len(lengths))
+    limits = None
+    if table.has("joint_limits"):
+        rows = table.rows("joint_limits", 2)
+        if len(rows) != len(lengths):
+            raise table.error(
+                "joint_limits", f"must have one [lo, hi] row per joint ({len(lengths)})", len(rows)
+            )
+        parsed = []
+        for k, (lo, hi) in enumerate(rows):
+            key = f"joint_limits[{k}]"
+            lo_f = check_number(table, f"{key}[0]", lo)
+            hi_f = check_number(table, f"{key}[1]", hi)
+            if not lo_f < hi_f:
+                raise table.error(key, "lower limit must be < upper limit", [lo, hi])
+            if not lo_f <= initial[k] <= hi_f:
+                raise table.error(
+                    key, f"initial joint {k + 1} ({initial[k]:g} rad) is outside", [lo, hi]
+                )
+            parsed.append((lo_f, hi_f))
+        limits = tuple(parsed)
+    return RobotSpec(tuple(lengths), (base[0], base[1]), tuple(initial), limits)
+
+
+def _path(table: Table, base_dir: Path) -> np.ndarray:
+    kind = table.string("kind", ("circle", "line", "poses"))
+    if kind == "circle":
+        table.reject_unknown(
+            (
+                "kind",
+                "center",
+                "radius",
+                "start_angle_deg",
+                "step_deg",
+                "steps",
+                "orientation_offset",
+            )
+        )
+        step_deg = table.number("step_deg")
+        if step_deg == 0:
+            raise table.error("step_deg", "must not be 0", step_deg)
+        return circle_path(
+            center=np.array(table.numbers("center", length=2)),
+            radius=table.number("radius", above=0.0),
+            start_angle=math.radians(table.number("start_angle_deg", 0.0)),
+            step=math.radians(step_deg),
+            steps=table.integer("steps", at_least=1, at_most=1_000_000),
+            orientation_offset=table.number("orientation_offset", 0.0),
+        )
+    if kind == "line":
+        table.reject_unknown(("kind", "start", "end", "steps"))
+        return line_path(
+            np.array(table.numbers("start", length=3)),
+            np.array(table.numbers("end", length=3)),
+            table.integer("steps", at_least=1, at_most=1_000_000),
+        )
+    table.reject_unknown(("kind", "poses", "file"))
+    if table.has("poses") == table.has("file"):
+        raise table.error("poses", "give exactly one of 'poses' (inline) or 'file' (CSV)")
+    if table.has("poses"):
+        rows = table.rows("poses", 3)
+        if not rows:
+            raise table.error("poses", "must not be empty", rows)
+        return np.array(
+            [
+                [check_number(table, f"poses[{k}][{j}]", v) for j, v in enumerate(row)]
+                for k, row in enumerate(rows)
+            ]
+        )
+    return _read_pose_file(table, base_dir)
+
+
+def _read_pose_file(table: Table, base_dir: Path) -> np.ndarray:
+    name = table.string("file")
+    path = (base_dir / name) if not Path(name).is_absolute() else Path(name)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError as error:
+        raise table.error("file", f"cannot read poses file: {error.strerror}", name) from None
+    header = [h.strip() for h in lines[0].split(",")] if lines else []
+    if header != ["x", "y", "phi"]:
+        raise table.error("file", f"{name}: header must be 'x,y,phi'", ",".join(header))
+    poses = []
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        try:
+            row = [float(v) for v in line.split(",")]
+        except ValueError:
+            raise table.error("file", f"{name} line {number}: not numbers", line) from None
+        if len(row) != 3 or not all(math.isfinite(v) for v in row):
+            raise table.error("file", f"{name} line {number}: need 3 finite values", line)
+        poses.append(row)
+    if not poses:
+        raise table.error("file", f"{name}: no poses", name)
+    return np.array(poses)
+
+
+def _tolerance(table: Table) -> ToleranceSpec:
+    table.reject_unknown(("position", "orientation_deg"))
+    return ToleranceSpec(
+        position=table.number("position", above=0.0),
+        orientation=math.radians(table.number("orientation_deg", above=0.0, at_most=180.0)),
+    )
+
+
+def _obstacles(root: Table) -> tuple[CircleObstacle, ...]:
+    value = root.raw("obstacles", [])
+    if not isinstance(value, list):
+        raise root.error("obstacles", "must be an array of tables ([[obstacles]])", value)
+    result = []
+    for k, item in enumerate(value):
+        table = Table(root.source, f"obstacles[{k}]", item)
+        table.reject_unknown(("kind", "center", "radius"))
+        table.string("kind", ("circle",), default="circle")
+        center = table.numbers("center", length=2)
+        result.append(CircleObstacle((center[0], center[1]), table.number("radius", above=0.0)))
+    return tuple(result)
+
+
+def _clearance(table: Table | None, robot: RobotSpec) -> ClearanceSpec:
+    if table is None:
+        return ClearanceSpec(0.0)
+    table.reject_unknown(("min_distance", "control_points", "links"))
+    n = robot.n_joints
+    points = []
+    for k, row in enumerate(table.rows("control_points", 2, [])):
+        link, fraction = row
+        if not isinstance(link, int) or isinstance(link, bool) or not 1 <= link <= n:
+            raise table.error(f"control_points[{k}][0]", f"must be a link number 1..{n}", link)
+        fraction_f = check_number(
+            table, f"control_points[{k}][1]", fraction, at_least=0.0, at_most=1.0
+        )
+        points.append((link, fraction_f))
+    links = []
+    raw_links = table.raw("links", [])
+    if not isinstance(raw_links, list):
+        raise table.error("links", "must be an array of link numbers", raw_links)
+    for k, link in enumerate(raw_links):
+        if not isinstance(link, int) or isinstance(link, bool) or not 1 <= link <= n:
+            raise table.error(f"links[{k}]", f"must be a link number 1..{n}", link)
+        links.append(link)
+    return ClearanceSpec(
+        min_distance=table.number("min_distance", at_least=0.0),
+        control_points=tuple(points),
+        links=tuple(links),
+    )
+
+
+def _solver(table: Table, robot: RobotSpec) -> SolverSpec:
+    table.reject_unknown(("method", "norm", "step_bounds_deg", "options"))
+    method = table.string("method", default="pattern_search")
+    norm_raw: Any = table.raw("norm", 1)
+    if norm_raw not in (1, 2, "inf") or isinstance(norm_raw, bool):
+        raise table.error("norm", 'must be 1, 2 or "inf"', norm_raw)
+    step_bounds = None
+    if table.has("step_bounds_deg"):
+        degrees = table.numbers("step_bounds_deg", length=robot.n_joints, above=0.0)
+        step_bounds = tuple(math.radians(d) for d in degrees)
+    options = table.table("options", {}).data
+    _check_method_and_options(table, method, options)
+    return SolverSpec(method=method, norm=norm_raw, step_bounds=step_bounds, options=dict(options))
+
+
+def _check_method_and_options(table: Table, method: str, options: dict[str, Any]) -> None:
+    """Fail at load time on an unknown method or a bad option, naming the key."""
+    from redres import methods  # the registry imports the solvers: only load it when needed
+
+    if method not in methods.METHODS:
+        close = difflib.get_close_matches(method, methods.method_names(), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise table.error(
+            "method", f"unknown method{hint} (valid: {', '.join(methods.method_names())})", method
+        )
+    try:
+        methods.make_options(method, options)
+    except UnknownNameError as error:
+        raise table.error(f"options.{error.name}", str(error)) from None
+    except OptionError as error:
+        raise table.error(
+            f"options.{error.name}", str(error).split(" (got")[0], error.value
+        ) from None

@@ -1,0 +1,166 @@
+"""A small schema layer over parsed TOML: typed reads with one-line errors.
+
+Each :class:`Table` wraps one TOML table and knows its dotted key, so every error names the
+file, the full key and the bad value, e.g.
+``my.toml: robot.link_lengths[2]: must be > 0 (got -0.1)``. Unknown keys are rejected with the
+closest valid name suggested.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from redres.errors import ScenarioError
+
+_MISSING: Any = object()
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+class Table:
+    """One TOML table at dotted key ``prefix`` of file ``source``."""
+
+    def __init__(self, source: str, prefix: str, data: object) -> None:
+        if not isinstance(data, dict):
+            raise ScenarioError(source, prefix or "<root>", "must be a table", _shown(data))
+        self.source = source
+        self.prefix = prefix
+        self.data: dict[str, Any] = data
+
+    def key(self, name: str) -> str:
+        return f"{self.prefix}.{name}" if self.prefix else name
+
+    def error(self, name: str, problem: str, value: object = None) -> ScenarioError:
+        return ScenarioError(self.source, self.key(name), problem, value)
+
+    def reject_unknown(self, allowed: Iterable[str]) -> None:
+        allowed = list(allowed)
+        for name in self.data:
+            if name not in allowed:
+                close = difflib.get_close_matches(name, allowed, n=1, cutoff=0.5)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise self.error(name, f"unknown key{hint} (valid: {', '.join(allowed)})")
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default: Any = _MISSING) -> Any:
+        if name in self.data:
+            return self.data[name]
+        if default is _MISSING:
+            raise self.error(name, "missing required key")
+        return default
+
+    def table(self, name: str, default: Any = _MISSING) -> Table:
+        value = self.raw(name, {} if default is _MISSING else default)
+        return Table(self.source, self.key(name), value)
+
+    def string(
+        self, name: str, choices: Sequence[str] | None = None, default: Any = _MISSING
+    ) -> str:
+        value = self.raw(name, default)
+        if not isinstance(value, str):
+            raise self.error(name, "must be a string", _shown(value))
+        if choices is not None and value not in choices:
+            close = difflib.get_close_matches(value, list(choices), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise self.error(name, f"must be one of {', '.join(choices)}{hint}", value)
+        return value
+
+    def number(
+        self,
+        name: str,
+        default: Any = _MISSING,
+        *,
+        above: float | None = None,
+        at_least: float | None = None,
+        at_most: float | None = None,
+    ) -> float:
+        value = self.raw(name, default)
+        return check_number(self, name, value, above=above, at_least=at_least, at_most=at_most)
+
+    def integer(
+        self,
+        name: str,
+        default: Any = _MISSING,
+        *,
+        at_least: int | None = None,
+        at_most: int | None = None,
+    ) -> int:
+        value = self.raw(name, default)
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise self.error(name, "must be an integer", _shown(value))
+        if at_least is not None and value < at_least:
+            raise self.error(name, f"must be >= {at_least}", value)
+        if at_most is not None and value > at_most:
+            raise self.error(name, f"must be <= {at_most}", value)
+        return value
+
+    def numbers(
+        self,
+        name: str,
+        default: Any = _MISSING,
+        *,
+        length: int | None = None,
+        min_length: int = 0,
+        above: float | None = None,
+        at_least: float | None = None,
+    ) -> tuple[float, ...]:
+        value = self.raw(name, default)
+        if value is None:
+            return ()
+        if not isinstance(value, list):
+            raise self.error(name, "must be an array of numbers", _shown(value))
+        if length is not None and len(value) != length:
+            raise self.error(name, f"must have {length} entries, has {len(value)}", _shown(value))
+        if len(value) < min_length:
+            raise self.error(name, f"must have at least {min_length} entries", _shown(value))
+        return tuple(
+            check_number(self, f"{name}[{k}]", item, above=above, at_least=at_least)
+            for k, item in enumerate(value)
+        )
+
+    def rows(self, name: str, width: int, default: Any = _MISSING) -> list[list[object]]:
+        """An array of arrays of ``width`` entries each (entries are checked by the caller)."""
+        value = self.raw(name, default)
+        if not isinstance(value, list):
+            raise self.error(name, f"must be an array of [{width} values] rows", _shown(value))
+        for k, row in enumerate(value):
+            if not isinstance(row, list) or len(row) != width:
+                raise self.error(f"{name}[{k}]", f"must be an array of {width} values", _shown(row))
+        return value
+
+
+def check_number(
+    table: Table,
+    name: str,
+    value: object,
+    *,
+    above: float | None = None,
+    at_least: float | None = None,
+    at_most: float | None = None,
+) -> float:
+    """Check that ``value`` is a finite number within the given bounds; return it as float."""
+    if not _is_number(value):
+        raise table.error(name, "must be a number", _shown(value))
+    number = float(value)  # type: ignore[arg-type]
+    if not math.isfinite(number):
+        raise table.error(name, "must be finite", value)
+    if above is not None and not number > above:
+        raise table.error(name, f"must be > {above:g}", value)
+    if at_least is not None and number < at_least:
+        raise table.error(name, f"must be >= {at_least:g}", value)
+    if at_most is not None and number > at_most:
+        raise table.error(name, f"must be <= {at_most:g}", value)
+    return number
+
+
+def _shown(value: object) -> object:
+    """A value short enough for a one-line message."""
+    text = repr(value)
+    return value if len(text) <= 60 else text[:57] + "..."

@@ -1,0 +1,1 @@
+"""Solvers: one subpackage or module per method family."""

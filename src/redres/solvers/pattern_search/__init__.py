@@ -1,0 +1,43 @@
+"""Generalized pattern search, per pose, as the paper configures it (MATLAB ``patternsearch``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from redres.problem import StepProblem
+from redres.solvers.pattern_search.alps import AlpsResult, alps_minimize
+from redres.solvers.pattern_search.gps import GpsResult, pattern_search
+from redres.solvers.pattern_search.options import PatternSearchOptions
+from redres.strategy import StepOutcome
+
+__all__ = [
+    "AlpsResult",
+    "GpsResult",
+    "PatternSearchOptions",
+    "PatternSearchStepSolver",
+    "alps_minimize",
+    "pattern_search",
+]
+
+
+@dataclass
+class PatternSearchStepSolver:
+    """Solves a step problem with the augmented Lagrangian pattern search from ``q_prev``."""
+
+    options: PatternSearchOptions = field(default_factory=PatternSearchOptions)
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+
+    def solve_step(self, step: StepProblem) -> StepOutcome:
+        result = alps_minimize(
+            step.objective,
+            step.constraints,
+            step.q_prev,
+            step.lower,
+            step.upper,
+            self.options,
+            self.rng,
+        )
+        message = "" if result.feasible else f"no feasible point found ({result.reason})"
+        return StepOutcome(result.x, result.evaluations, result.iterations, message)

@@ -1,0 +1,35 @@
+"""Registers ``pattern_search``: the paper's GPS per pose, through the sequential strategy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from redres.methods import Method, RunSettings, register
+from redres.problem import Problem
+from redres.result import Result
+from redres.solvers.pattern_search import PatternSearchOptions, PatternSearchStepSolver
+from redres.strategy import solve_sequential
+
+
+def run_pattern_search(
+    problem: Problem, options: PatternSearchOptions, settings: RunSettings
+) -> Result:
+    """Solve pose after pose with the augmented Lagrangian pattern search."""
+    solver = PatternSearchStepSolver(options, np.random.default_rng(settings.seed))
+    return solve_sequential(
+        problem,
+        solver,
+        "pattern_search",
+        keep_going=settings.keep_going,
+        on_step=settings.on_step,
+    )
+
+
+register(
+    Method(
+        "pattern_search",
+        PatternSearchOptions,
+        run_pattern_search,
+        "generalized pattern search per pose with an augmented Lagrangian (the paper's method)",
+    )
+)

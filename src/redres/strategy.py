@@ -1,0 +1,159 @@
+"""The iterative strategy of the paper's Figure 1: solve pose after pose from the last solution.
+
+A :class:`StepSolver` solves one :class:`~redres.problem.StepProblem`; :func:`solve_sequential`
+chains them, records each pose, and stops at the first pose that cannot be met (unless
+``keep_going``), keeping everything solved so far.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from redres.problem import Problem, StepProblem
+from redres.result import Result, Status, StepRecord
+from redres.robots.base import FloatArray
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """A step solver's answer: configuration, effort and a message."""
+
+    q: FloatArray
+    evaluations: int
+    iterations: int
+    message: str = ""
+
+
+class StepSolver(Protocol):
+    """Solves one pose of the sequential strategy."""
+
+    def solve_step(self, step: StepProblem) -> StepOutcome:
+        """Return the configuration for ``step`` (started from ``step.q_prev``)."""
+        ...
+
+
+def solve_sequential(
+    problem: Problem,
+    solver: StepSolver,
+    method: str,
+    *,
+    keep_going: bool = False,
+    use_box: bool = True,
+    on_step: Callable[[Result], None] | None = None,
+) -> Result:
+    """Run ``solver`` pose after pose from ``problem.initial_joints``.
+
+    Args:
+        problem: the whole-path problem.
+        solver: the per-pose solver.
+        method: name recorded in the result.
+        keep_going: carry on past a pose that cannot be met, from the best configuration found
+            (the pose is recorded as not met and the result is not a success).
+        use_box: impose the per-step box ``q_prev ± step_bounds``.
+        on_step: called with the partial result after every pose (for checkpoints).
+    """
+    start = time.perf_counter()
+    trajectory = [np.asarray(problem.initial_joints, dtype=float)]
+    records: list[StepRecord] = []
+    failed: int | None = None
+    status, message = Status.SUCCESS, f"all {problem.n_poses} poses met"
+    try:
+        for index in range(1, problem.n_poses + 1):
+            t0 = time.perf_counter()
+            step = problem.step(index, trajectory[-1], use_box=use_box)
+            outcome = solver.solve_step(step)
+            record = describe_step(step, outcome, time.perf_counter() - t0)
+            if not record.met:
+                failed = failed or index
+                status = Status.INFEASIBLE
+                message = f"pose {index}: {record.message}"
+                if not keep_going:
+                    records.append(record)
+                    break
+            trajectory.append(np.asarray(outcome.q, dtype=float))
+            records.append(record)
+            if on_step is not None:
+                on_step(
+                    _result(method, problem, trajectory, records, status, message, failed, start)
+                )
+    except KeyboardInterrupt:
+        status = Status.INTERRUPTED
+        message = f"interrupted after {len(trajectory) - 1} of {problem.n_poses} poses"
+    if status is Status.INFEASIBLE and keep_going:
+        unmet = sum(not r.met for r in records)
+        message = f"{unmet} poses not met, first {message}"
+    return _result(method, problem, trajectory, records, status, message, failed, start)
+
+
+def _result(
+    method: str,
+    problem: Problem,
+    trajectory: list[FloatArray],
+    records: list[StepRecord],
+    status: Status,
+    message: str,
+    failed: int | None,
+    start: float,
+) -> Result:
+    return Result(
+        method=method,
+        trajectory=np.array(trajectory),
+        steps=tuple(records),
+        status=status,
+        message=message,
+        n_poses=problem.n_poses,
+        failed_pose=failed,
+        function_evaluations=sum(r.evaluations for r in records),
+        wall_time_s=time.perf_counter() - start,
+    )
+
+
+def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -> StepRecord:
+    """Record of a pose: errors, clearance and whether every constraint holds strictly."""
+    q = np.asarray(outcome.q, dtype=float)
+    problem = step.problem
+    errors = problem.pose_errors(q, step.target)
+    clearance = problem.clearances(q)
+    min_clearance = float(np.min(clearance)) if clearance.size else float("inf")
+    met = step.is_feasible(q)
+    message = outcome.message
+    if not met:
+        message = why_unmet(step, q, errors, min_clearance) + (f" ({message})" if message else "")
+    return StepRecord(
+        pose=step.index,
+        met=met,
+        position_error_m=float(np.max(errors[:2])),
+        orientation_error_rad=float(errors[2]),
+        min_clearance_m=min_clearance,
+        step_l1=float(np.sum(np.abs(q - step.q_prev))),
+        evaluations=outcome.evaluations,
+        iterations=outcome.iterations,
+        wall_time_s=wall_time_s,
+        message=message,
+    )
+
+
+def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearance: float) -> str:
+    """Plain-language reason a configuration misses its pose."""
+    problem = step.problem
+    target = ", ".join(f"{v:.4f}" for v in step.target)
+    reasons = []
+    if np.any(errors[:2] > problem.tolerance[:2]):
+        reasons.append(
+            f"best position error {np.max(errors[:2]):.4g} m > tolerance {problem.tolerance[0]:g} m"
+        )
+    if errors[2] > problem.tolerance[2]:
+        reasons.append(
+            f"best orientation error {np.degrees(errors[2]):.4g} deg > tolerance "
+            f"{np.degrees(problem.tolerance[2]):g} deg"
+        )
+    if min_clearance < problem.min_distance:
+        reasons.append(f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m")
+    if not step.in_bounds(q):
+        reasons.append("outside the joint limits or the per-step box")
+    return f"target ({target}) not met: " + ("; ".join(reasons) or "constraints violated")

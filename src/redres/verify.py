@@ -1,0 +1,176 @@
+"""Independent verification of a trajectory against its scenario.
+
+Everything here is computed from the trajectory array and the :class:`~redres.scenario.Scenario`
+alone, with its own forward kinematics and distances written out plainly, and shares no code
+with the robot models or solvers. A result is only called a success when this check accepts it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from redres.scenario import Scenario
+
+# Rounding slack of the comparisons: far below any tolerance a user can mean (1 nm, 1e-9 rad).
+SLACK = 1e-9
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Per-pose figures and the verdict.
+
+    Attributes:
+        ok: every checked pose within tolerance, clearance, bounds and box, and no pose missing.
+        poses_checked: number of trajectory rows after the initial one.
+        max_position_error_m: largest per-axis position error over the poses [m].
+        max_orientation_error_rad: largest wrapped orientation error [rad].
+        min_clearance_m: smallest clearance of control points (and links) [m].
+        max_step_ratio: largest |Δq_j| / Δθ_j over steps and joints (≤ 1 inside the box).
+        failures: one line per violated check.
+        per_pose_clearance_m: smallest clearance at each pose.
+    """
+
+    ok: bool
+    poses_checked: int
+    max_position_error_m: float
+    max_orientation_error_rad: float
+    min_clearance_m: float
+    max_step_ratio: float
+    failures: tuple[str, ...] = ()
+    per_pose_clearance_m: tuple[float, ...] = field(default=(), repr=False)
+
+
+def _joint_points(
+    lengths: list[float], base: tuple[float, float], q: list[float]
+) -> list[tuple[float, float]]:
+    points = [base]
+    x, y, angle = base[0], base[1], 0.0
+    for length, joint in zip(lengths, q, strict=True):
+        angle += joint
+        x += length * math.cos(angle)
+        y += length * math.sin(angle)
+        points.append((x, y))
+    return points
+
+
+def _dist_point_circle(p: tuple[float, float], c: tuple[float, float], r: float) -> float:
+    return math.hypot(p[0] - c[0], p[1] - c[1]) - r
+
+
+def _dist_segment_circle(
+    a: tuple[float, float], b: tuple[float, float], c: tuple[float, float], r: float
+) -> float:
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    length2 = abx * abx + aby * aby
+    t = 0.0 if length2 == 0 else ((c[0] - a[0]) * abx + (c[1] - a[1]) * aby) / length2
+    t = min(1.0, max(0.0, t))
+    return _dist_point_circle((a[0] + t * abx, a[1] + t * aby), c, r)
+
+
+def verify_trajectory(
+    scenario: Scenario,
+    trajectory: np.ndarray,
+    *,
+    check_box: bool = True,
+    expect_complete: bool = True,
+) -> Verification:
+    """Check a trajectory ``(k + 1, n)`` (row 0 the initial joints) against ``scenario``.
+
+    Args:
+        scenario: the scenario the trajectory claims to solve.
+        trajectory: joint rows [rad].
+        check_box: check every step against the scenario's ``step_bounds_deg``.
+        expect_complete: fail if fewer than ``scenario.n_poses`` poses are present.
+    """
+    traj = np.asarray(trajectory, dtype=float)
+    failures: list[str] = []
+    robot = scenario.robot
+    lengths = list(robot.link_lengths)
+    n = len(lengths)
+    if traj.ndim != 2 or traj.shape[1] != n or traj.shape[0] < 1:
+        return Verification(
+            False,
+            0,
+            math.inf,
+            math.inf,
+            -math.inf,
+            math.inf,
+            (f"trajectory shape {traj.shape} does not fit {n} joints",),
+        )
+    if not np.all(np.isfinite(traj)):
+        failures.append("trajectory has non-finite values")
+    if np.max(np.abs(traj[0] - np.asarray(robot.initial_joints))) > SLACK:
+        failures.append("row 0 is not the initial joints")
+    poses = traj.shape[0] - 1
+    if poses > scenario.n_poses:
+        failures.append(f"{poses} poses but the path has {scenario.n_poses}")
+    elif expect_complete and poses < scenario.n_poses:
+        failures.append(f"only {poses} of {scenario.n_poses} poses")
+    eps_pos, eps_rot = scenario.tolerance.position, scenario.tolerance.orientation
+    d0 = scenario.clearance.min_distance
+    max_pos = max_rot = 0.0
+    min_clear = math.inf
+    per_pose: list[float] = []
+    for i in range(1, min(poses, scenario.n_poses) + 1):
+        q = [float(v) for v in traj[i]]
+        points = _joint_points(lengths, robot.base, q)
+        tx, ty, tphi = (float(v) for v in scenario.targets[i - 1])
+        ex, ey = abs(points[-1][0] - tx), abs(points[-1][1] - ty)
+        ephi = abs(math.remainder(sum(q) - tphi, 2 * math.pi))
+        max_pos, max_rot = max(max_pos, ex, ey), max(max_rot, ephi)
+        if max(ex, ey) > eps_pos + SLACK:
+            failures.append(f"pose {i}: position error {max(ex, ey):.3g} m > {eps_pos:g} m")
+        if ephi > eps_rot + SLACK:
+            failures.append(
+                f"pose {i}: orientation error {math.degrees(ephi):.3g} deg > "
+                f"{math.degrees(eps_rot):g} deg"
+            )
+        clear = math.inf
+        for obstacle in scenario.obstacles:
+            for link, fraction in scenario.clearance.control_points:
+                a, b = points[link - 1], points[link]
+                p = (a[0] + fraction * (b[0] - a[0]), a[1] + fraction * (b[1] - a[1]))
+                clear = min(clear, _dist_point_circle(p, obstacle.center, obstacle.radius))
+            for link in scenario.clearance.links:
+                clear = min(
+                    clear,
+                    _dist_segment_circle(
+                        points[link - 1], points[link], obstacle.center, obstacle.radius
+                    ),
+                )
+        per_pose.append(clear)
+        min_clear = min(min_clear, clear)
+        if clear < d0 - SLACK:
+            failures.append(f"pose {i}: clearance {clear:.4g} m < d0 {d0:g} m")
+        if robot.joint_limits is not None:
+            for j, (lo, hi) in enumerate(robot.joint_limits):
+                if not lo - SLACK <= q[j] <= hi + SLACK:
+                    failures.append(
+                        f"pose {i}: joint {j + 1} = {q[j]:.4g} rad outside [{lo}, {hi}]"
+                    )
+    ratio = 0.0
+    bounds = scenario.solver.step_bounds
+    if bounds is not None and traj.shape[0] > 1:
+        steps = np.abs(np.diff(traj, axis=0))
+        ratios = steps / np.asarray(bounds)
+        ratio = float(np.max(ratios))
+        if check_box:
+            bad = np.argwhere(steps > np.asarray(bounds) + SLACK)
+            for i, j in bad[:5]:
+                failures.append(
+                    f"step {i + 1}: joint {j + 1} moved {math.degrees(steps[i, j]):.3g} deg > "
+                    f"{math.degrees(bounds[j]):g} deg"
+                )
+    return Verification(
+        ok=not failures,
+        poses_checked=poses,
+        max_position_error_m=max_pos,
+        max_orientation_error_rad=max_rot,
+        min_clearance_m=min_clear,
+        max_step_ratio=ratio,
+        failures=tuple(failures),
+        per_pose_clearance_m=tuple(per_pose),
+    )

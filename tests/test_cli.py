@@ -1,0 +1,59 @@
+"""The command line: listing, showing, and errors as one line with exit code 2."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from redres.cli import main
+
+
+def test_scenarios_and_show(capsys) -> None:
+    assert main(["scenarios"]) == 0
+    assert "paper-circle" in capsys.readouterr().out
+    assert main(["show", "paper-circle"]) == 0
+    assert "[robot]" in capsys.readouterr().out
+    assert main(["methods"]) == 0
+    assert "pattern_search" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv,expected",
+    [
+        (["run", "missing.toml"], "error: missing.toml: <file>: no such file"),
+        (["run", "--method", "pattern_serch"], "did you mean 'pattern_search'?"),
+        (["show", "nope"], "error: unknown scenario 'nope'"),
+        (["frobnicate"], "error: argument command: invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(argv, expected, capsys) -> None:
+    with pytest.raises(SystemExit) if argv == ["frobnicate"] else _no_raise() as caught:
+        code = main(argv)
+    if caught is not None and isinstance(caught, pytest.ExceptionInfo):
+        code = caught.value.code
+    err = capsys.readouterr().err
+    assert code == 2
+    assert expected in err
+    assert err.count("\n") == 1
+
+
+class _no_raise:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
+
+
+def test_unknown_option_in_scenario_file(tmp_path: Path, capsys) -> None:
+    from redres.scenario_file import builtin_text
+
+    text = builtin_text("paper-circle") + "\n[solver.options]\nmesh_expansoin = 2.0\n"
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace("[solver]\n", "[solver]\n", 1))
+    code = main(["run", str(path), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "mesh_expansoin" in err and "mesh_expansion" in err
+    assert not (tmp_path / "out").exists()
