@@ -67,6 +67,23 @@ def checked(
     return result, verification
 
 
+def write_scenario_copy(out_dir: Path, scenario: Scenario) -> None:
+    """Write the scenario's TOML (and its poses CSV) into the result folder as ``scenario.toml``.
+
+    With it a result folder is self-contained: ``redres plot`` and ``redres report`` rebuild
+    the scenario from the folder alone.
+    """
+    write_text_atomic(out_dir / "scenario.toml", scenario.text)
+    if scenario.poses_file is not None:
+        for line in scenario.text.splitlines():
+            key, _, value = line.partition("=")
+            if key.strip() == "file":
+                relative = value.split("#")[0].strip().strip("\"'")
+                if not Path(relative).is_absolute():
+                    source = Path(scenario.poses_file).read_text(encoding="utf-8")
+                    write_text_atomic(out_dir / relative, source)
+
+
 def write_outputs(out_dir: Path, run: Run) -> None:
     """Write ``trajectory.csv``, ``steps.csv`` and ``summary.json`` atomically."""
     write_trajectory(out_dir / "trajectory.csv", run.result.trajectory)
@@ -121,6 +138,8 @@ def run_scenario(
             write_outputs(Path(out_dir), make_run(stopped))
             last_write[0] = time.monotonic()
 
+    if out_dir is not None:
+        write_scenario_copy(Path(out_dir), scenario)
     result = resolve(
         build_problem(scenario),
         method,
@@ -133,3 +152,17 @@ def run_scenario(
     if out_dir is not None:
         write_outputs(Path(out_dir), run)
     return run
+
+
+def load_result_dir(folder: str | os.PathLike[str]) -> tuple[Scenario, Any, dict[str, Any]]:
+    """Read back a result folder: its scenario, trajectory ``(k + 1, n)`` and summary."""
+    import json
+
+    from redres.io.trajectory import read_trajectory
+    from redres.scenario_file import load_scenario
+
+    path = Path(folder)
+    scenario = load_scenario(path / "scenario.toml")
+    trajectory = read_trajectory(path / "trajectory.csv")
+    summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
+    return scenario, trajectory, summary

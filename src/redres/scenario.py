@@ -82,6 +82,10 @@ class Scenario:
     solver: SolverSpec
     seed: int = 0
     source: str = ""
+    text: str = field(default="", repr=False)
+    """The TOML text the scenario was read from (written next to the results)."""
+    poses_file: str | None = None
+    """The poses CSV of a ``poses`` path read from a file (absolute path), if any."""
 
     @property
     def n_poses(self) -> int:

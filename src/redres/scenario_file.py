@@ -76,6 +76,10 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
     solver = _solver(root.table("solver", {}), robot)
     seed = root.integer("seed", 0, at_least=0)
     name = root.string("name", default=Path(source).stem if base_dir else source)
+    path_table = root.table("path")
+    poses_file = None
+    if path_table.data.get("kind") == "poses" and path_table.has("file"):
+        poses_file = str(((base_dir or Path.cwd()) / path_table.data["file"]).resolve())
     return Scenario(
         name=name,
         robot=robot,
@@ -86,6 +90,8 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
         solver=solver,
         seed=seed,
         source=source,
+        text=text,
+        poses_file=poses_file,
     )
 
 
