@@ -122,6 +122,26 @@ class Problem:
         clearance = self.min_distance - self.clearances(q)
         return np.concatenate([task, clearance], axis=-1)
 
+    def reach_shortfall(self, target: FloatArray) -> float:
+        """How far [m] the target's wrist point lies outside the arm's reach (0 if inside).
+
+        For a planar arm the tool link is fixed by the orientation, so the target is reachable
+        exactly when its wrist point :math:`w = p - l_n(\\cos\\varphi, \\sin\\varphi)` lies in
+        the annulus the first n - 1 links sweep around the base:
+        :math:`\\max(0, 2\\max_j l_j - \\sum_j l_j) \\le \\|w - b\\| \\le \\sum_j l_j`.
+        Other robots report 0 (unknown).
+        """
+        robot = self.robot
+        if not isinstance(robot, PlanarRobot):
+            return 0.0
+        lengths = robot.link_lengths
+        x, y, phi = (float(v) for v in target[:3])
+        wrist = np.array([x - lengths[-1] * np.cos(phi), y - lengths[-1] * np.sin(phi)])
+        distance = float(np.hypot(*(wrist - robot.base)))
+        outer = float(np.sum(lengths[:-1]))
+        inner = max(0.0, 2.0 * float(np.max(lengths[:-1])) - outer)
+        return max(distance - outer, inner - distance, 0.0)
+
     def search_box(self, q_prev: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Bounds of the step: joint limits intersected with ``q_prev ± step_bounds`` [rad]."""
         lower = np.full(self.n_joints, -np.inf)

@@ -143,6 +143,9 @@ def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearanc
     problem = step.problem
     target = ", ".join(f"{v:.4f}" for v in step.target)
     reasons = []
+    shortfall = problem.reach_shortfall(step.target)
+    if shortfall > 0:
+        reasons.append(f"out of reach by {shortfall:.4g} m")
     if np.any(errors[:2] > problem.tolerance[:2]):
         reasons.append(
             f"best position error {np.max(errors[:2]):.4g} m > tolerance {problem.tolerance[0]:g} m"

@@ -4,7 +4,8 @@ One module per subcommand family, each with ``register(subparsers)`` that adds i
 sets ``handler`` on them; this module assembles them and maps errors to exit codes.
 
 Exit codes: 0 every pose met, 1 the solve stopped at a pose it could not meet (files still
-written) or was interrupted, 2 invalid input.
+written), 2 invalid input, 130 interrupted (SIGINT or SIGTERM; the files hold the poses solved
+before).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import sys
 from collections.abc import Sequence
 
 from redres.cli import catalog, run
-from redres.cli.common import EXIT_INPUT, EXIT_UNMET, Parser
+from redres.cli.common import EXIT_INPUT, EXIT_INTERRUPTED, Parser
 from redres.errors import RedresError
 
 SUBCOMMAND_MODULES = [run, catalog]
@@ -39,7 +40,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
-        return EXIT_UNMET
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ from redres.methods import METHODS, method_names
 from redres.scenario import Scenario
 from redres.scenario_file import load_scenario
 
-EXIT_OK, EXIT_UNMET, EXIT_INPUT = 0, 1, 2
+EXIT_OK, EXIT_UNMET, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 class Parser(argparse.ArgumentParser):

@@ -6,8 +6,15 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from redres.cli.common import EXIT_OK, EXIT_UNMET, load_with_method, sigterm_as_interrupt
+from redres.cli.common import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_UNMET,
+    load_with_method,
+    sigterm_as_interrupt,
+)
 from redres.methods import method_names
+from redres.result import Status
 from redres.runner import Run, run_scenario
 
 
@@ -55,4 +62,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     with sigterm_as_interrupt():
         run = run_scenario(scenario, method, out_dir=out_dir, keep_going=args.keep_going)
     print_run(run, out_dir)
-    return EXIT_OK if run.result.success else EXIT_UNMET
+    return exit_code(run)
+
+
+def exit_code(run: Run) -> int:
+    """0 all poses met, 130 interrupted (as shells report SIGINT), 1 otherwise."""
+    if run.result.success:
+        return EXIT_OK
+    return EXIT_INTERRUPTED if run.result.status is Status.INTERRUPTED else EXIT_UNMET
