@@ -55,3 +55,16 @@ class Robot(Protocol):
                 fraction in [0, 1] measured from the link's proximal joint.
         """
         ...
+
+    def control_point_jacobian(self, q: FloatArray, points: FloatArray) -> FloatArray:
+        r"""Jacobian of :meth:`control_points` w.r.t. the joints, shape ``(..., k, d, n)`` [m/rad].
+
+        Entry ``[..., p, a, j]`` is :math:`\partial (\text{point } p)_a / \partial q_j`; joints
+        beyond a point's link do not move it, so their columns are zero. ``d`` is 2 for a planar
+        arm and 3 for a spatial one.
+
+        Args:
+            q: configurations, shape ``(..., n)`` [rad].
+            points: ``(k, 2)`` array of ``[link, fraction]`` as in :meth:`control_points`.
+        """
+        ...

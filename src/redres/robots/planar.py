@@ -88,3 +88,23 @@ class PlanarRobot:
         proximal = joints[..., link - 1, :]
         distal = joints[..., link, :]
         return proximal + fraction * (distal - proximal)
+
+    def control_point_jacobian(self, q: FloatArray, points: FloatArray) -> FloatArray:
+        r"""Analytic Jacobian of :meth:`control_points`, shape ``(..., k, 2, n)`` [m/rad].
+
+        A point at fraction s of link L is :math:`p = b + \sum_k w_k u_k` with
+        :math:`u_k = (\cos\alpha_k, \sin\alpha_k)` and weights :math:`w_k = l_k` for k < L,
+        :math:`w_L = s\,l_L`, :math:`w_k = 0` for k > L. Joint j turns every link k ≥ j, so
+        :math:`\partial p/\partial q_j = \sum_{k \ge j} w_k u_k^\perp` with
+        :math:`u^\perp = (-\sin\alpha, \cos\alpha)`.
+        """
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        n = self.n_joints
+        link = points[:, 0].astype(int)
+        k = np.arange(1, n + 1)
+        weights = np.where(k < link[:, None], self.link_lengths, 0.0)
+        weights = weights + np.where(k == link[:, None], points[:, 1, None] * self.link_lengths, 0)
+        alpha = self.link_angles(q)[..., None, :]
+        perp = np.stack([-np.sin(alpha) * weights, np.cos(alpha) * weights], axis=-2)
+        # Reverse cumulative sum over links gives the sum over k >= j.
+        return np.flip(np.cumsum(np.flip(perp, -1), -1), -1)
