@@ -21,3 +21,18 @@ def paper_scenario() -> redres.Scenario:
 @pytest.fixture(scope="session")
 def paper_problem(paper_scenario: redres.Scenario) -> redres.Problem:
     return redres.build_problem(paper_scenario)
+
+
+# Property-test profiles: "ci" (default, quick) and "release" (long; run before a release with
+# HYPOTHESIS_PROFILE=release python -m pytest tests/test_fuzz.py).
+import os  # noqa: E402
+
+from hypothesis import HealthCheck, settings  # noqa: E402
+
+settings.register_profile(
+    "ci", max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile(
+    "release", max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))

@@ -1,0 +1,7 @@
+"""``python -m redres`` runs the command line."""
+
+import sys
+
+from redres.cli import main
+
+sys.exit(main())
