@@ -1,0 +1,209 @@
+r"""A spatial serial chain of revolute and prismatic joints: forward kinematics and Jacobians.
+
+Frames are numbered 0..n+1: frame 0 is the base link, frame j (1..n) the child link of joint j
+after the joint's motion, frame n+1 the tip link. With the fixed transforms
+:math:`T^{o}_j = (R^{o}_j, p^{o}_j)` from frame j-1 to joint j's origin (every fixed joint in
+between folded in) and :math:`T^{o}_{n+1}` from frame n to the tip,
+
+.. math::
+
+    T_j = T_{j-1}\,T^{o}_j\,M_j(q_j), \qquad
+    M_j(q) = \begin{cases} (\exp(q[a_j]_\times), 0) & \text{revolute} \\
+                           (I, q\,a_j) & \text{prismatic,} \end{cases}
+
+with the joint axis :math:`a_j` in joint j's frame. Everything is vectorised over batches of
+configurations ``(..., n)``; the only Python loop runs over the n joints. Rodrigues' formula is
+split as :math:`R^o_j \exp(q[a]_\times) = A_0 + \sin q\,A_1 + (1 - \cos q)\,A_2` with the
+constant :math:`A_0 = R^o_j`, :math:`A_1 = R^o_j [a]_\times`, :math:`A_2 = R^o_j [a]_\times^2`,
+so each joint costs one batched 3×3 product.
+
+The geometric Jacobian of a point p rigidly attached to frame L has columns
+:math:`z_j \times (p - o_j)` (revolute) or :math:`z_j` (prismatic) for j ≤ L, zero beyond,
+where :math:`z_j = R_j a_j` and :math:`o_j` is frame j's origin (world-aligned, as pinocchio's
+``LOCAL_WORLD_ALIGNED``); the angular rows are :math:`z_j` for revolute joints, 0 otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from redres.robots.base import FloatArray
+from redres.spatial.rotations import matrix_to_quaternion
+
+JointType = Literal["revolute", "prismatic"]
+
+
+def _skew(u: FloatArray) -> FloatArray:
+    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+
+
+@dataclass(frozen=True, eq=False)
+class SerialChain:
+    """A serial chain from ``base_link`` to ``tip_link``.
+
+    Attributes:
+        joint_names: names of the n moving joints, base to tip.
+        joint_types: ``"revolute"`` or ``"prismatic"`` per joint.
+        axes: unit joint axes ``(n, 3)`` in each joint's frame.
+        origins: fixed transforms ``(n + 1, 4, 4)``: row j < n from frame j to joint j+1's
+            origin, row n from frame n to the tip (fixed joints folded in) [m].
+        limits: joint limits ``(n, 2)`` [rad] or [m] (±inf for continuous joints).
+        base_link, tip_link: link names at the two ends.
+    """
+
+    joint_names: tuple[str, ...]
+    joint_types: tuple[JointType, ...]
+    axes: FloatArray
+    origins: FloatArray
+    limits: FloatArray
+    base_link: str = "base"
+    tip_link: str = "tip"
+
+    def __post_init__(self) -> None:
+        axes = np.asarray(self.axes, dtype=float).reshape(-1, 3)
+        axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+        object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "origins", np.asarray(self.origins, dtype=float))
+        object.__setattr__(self, "limits", np.asarray(self.limits, dtype=float).reshape(-1, 2))
+        rot = self.origins[:, :3, :3]
+        k = np.array([_skew(a) for a in axes]).reshape(-1, 3, 3)
+        self._set("_a0", rot)
+        self._set("_a1", rot[:-1] @ k)
+        self._set("_a2", rot[:-1] @ k @ k)
+        self._set("_offsets", self.origins[:, :3, 3].copy())
+        self._set("_revolute", np.array([t == "revolute" for t in self.joint_types], dtype=bool))
+
+    def _set(self, name: str, value: object) -> None:
+        object.__setattr__(self, name, value)
+
+    # -- the Robot protocol -------------------------------------------------------------------
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    @property
+    def task_dimension(self) -> int:
+        """6: the geometric Jacobian's rows ``(v [m/s], ω [rad/s])`` (a pose has 6 DOF)."""
+        return 6
+
+    @property
+    def joint_limits(self) -> FloatArray | None:
+        return self.limits
+
+    def frames(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Rotations ``(..., n + 2, 3, 3)`` and origins ``(..., n + 2, 3)`` [m] of frames 0..n+1."""
+        q = np.asarray(q, dtype=float)
+        batch = q.shape[:-1]
+        n = self.n_joints
+        rot = np.empty(batch + (n + 2, 3, 3))
+        pos = np.empty(batch + (n + 2, 3))
+        rot[..., 0, :, :] = np.eye(3)
+        pos[..., 0, :] = 0.0
+        r = rot[..., 0, :, :]
+        p = pos[..., 0, :]
+        a0, a1, a2, offsets = self._a0, self._a1, self._a2, self._offsets  # type: ignore[attr-defined]
+        revolute = self._revolute  # type: ignore[attr-defined]
+        for j in range(n):
+            p = p + r @ offsets[j]
+            qj = q[..., j]
+            if revolute[j]:
+                s = np.sin(qj)[..., None, None]
+                c = (1.0 - np.cos(qj))[..., None, None]
+                r = r @ (a0[j] + s * a1[j] + c * a2[j])
+            else:
+                r = r @ a0[j]
+                p = p + (r @ self.axes[j]) * qj[..., None]
+            rot[..., j + 1, :, :] = r
+            pos[..., j + 1, :] = p
+        pos[..., n + 1, :] = p + r @ offsets[n]
+        rot[..., n + 1, :, :] = r @ a0[n]
+        return rot, pos
+
+    def tip_transform(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Tip rotation ``(..., 3, 3)`` and position ``(..., 3)`` [m]."""
+        rot, pos = self.frames(q)
+        return rot[..., -1, :, :], pos[..., -1, :]
+
+    def end_effector_pose(self, q: FloatArray) -> FloatArray:
+        """Tip pose ``(..., 7)``: position ``(x, y, z)`` [m] and unit quaternion ``(w, x, y, z)``.
+
+        A pose has 6 degrees of freedom but 7 numbers here, one more than
+        :attr:`task_dimension`; use :meth:`tip_transform` for the rotation matrix.
+        """
+        rot, pos = self.tip_transform(q)
+        return np.concatenate([pos, matrix_to_quaternion(rot)], axis=-1)
+
+    def joint_positions(self, q: FloatArray) -> FloatArray:
+        """Origins of frames 1..n (joints, after their motion) and of the tip, ``(..., n+1, 3)``."""
+        return self.frames(q)[1][..., 1:, :]
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """Geometric Jacobian of the tip, ``(..., 6, n)``: rows ``(v, ω)`` in the world frame."""
+        rot, pos = self.frames(q)
+        n = self.n_joints
+        z = rot[..., 1 : n + 1, :, :] @ self.axes[..., None]
+        z = z[..., 0]
+        lever = pos[..., -1:, :] - pos[..., 1 : n + 1, :]
+        revolute = self._revolute[:, None]  # type: ignore[attr-defined]
+        linear = np.where(revolute, np.cross(z, lever), z)
+        angular = np.where(revolute, z, 0.0)
+        return np.concatenate([linear, angular], axis=-1).swapaxes(-1, -2)
+
+    # -- points on links ----------------------------------------------------------------------
+    def link_segments(self) -> tuple[FloatArray, FloatArray]:
+        """Default link segments in their link frames: starts and ends ``(n, 3)`` [m].
+
+        Link L (1..n) runs from frame L's origin to where joint L+1 (or the tip) attaches,
+        ``origins[L]``'s translation; both ends are rigid on link L.
+        """
+        n = self.n_joints
+        return np.zeros((n, 3)), self._offsets[1:].copy()  # type: ignore[attr-defined]
+
+    def link_points(self, q: FloatArray, links: FloatArray, local: FloatArray) -> FloatArray:
+        """World positions ``(..., k, 3)`` of points ``local`` ``(k, 3)`` fixed in frames ``links``.
+
+        Args:
+            q: configurations ``(..., n)``.
+            links: frame index per point ``(k,)`` (0 the base, L = 1..n link L).
+            local: point coordinates in their frames ``(k, 3)`` [m].
+        """
+        rot, pos = self.frames(q)
+        idx = np.asarray(links, dtype=int)
+        return pos[..., idx, :] + (rot[..., idx, :, :] @ np.asarray(local)[..., None])[..., 0]
+
+    def link_point_jacobian(
+        self, q: FloatArray, links: FloatArray, local: FloatArray
+    ) -> FloatArray:
+        """Jacobian ``(..., k, 3, n)`` [m/rad] of :meth:`link_points` (module docstring)."""
+        rot, pos = self.frames(q)
+        n = self.n_joints
+        idx = np.asarray(links, dtype=int)
+        points = pos[..., idx, :] + (rot[..., idx, :, :] @ np.asarray(local)[..., None])[..., 0]
+        z = (rot[..., 1 : n + 1, :, :] @ self.axes[..., None])[..., 0]  # (..., n, 3)
+        lever = points[..., :, None, :] - pos[..., None, 1 : n + 1, :]  # (..., k, n, 3)
+        zb = np.broadcast_to(z[..., None, :, :], lever.shape)
+        revolute = self._revolute[:, None]  # type: ignore[attr-defined]
+        cols = np.where(revolute, np.cross(zb, lever), zb)
+        moves = np.arange(1, n + 1)[None, :] <= idx[:, None]  # joint j moves frame L iff j <= L
+        cols = np.where(moves[..., None], cols, 0.0)
+        return cols.swapaxes(-1, -2)
+
+    def _control_local(self, points: FloatArray) -> tuple[FloatArray, FloatArray]:
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        link = points[:, 0].astype(int)
+        start, end = self.link_segments()
+        a, b = start[link - 1], end[link - 1]
+        return link, a + points[:, 1, None] * (b - a)
+
+    def control_points(self, q: FloatArray, points: FloatArray) -> FloatArray:
+        """Points at ``[link, fraction]`` of the default link segments, ``(..., k, 3)`` [m]."""
+        link, local = self._control_local(points)
+        return self.link_points(q, link, local)
+
+    def control_point_jacobian(self, q: FloatArray, points: FloatArray) -> FloatArray:
+        """Jacobian ``(..., k, 3, n)`` [m/rad] of :meth:`control_points`."""
+        link, local = self._control_local(points)
+        return self.link_point_jacobian(q, link, local)

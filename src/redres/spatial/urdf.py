@@ -1,0 +1,106 @@
+"""Loading a :class:`~redres.spatial.chain.SerialChain` from a URDF file with yourdfpy.
+
+yourdfpy (the ``urdf`` extra) parses the file; the chain between ``base_link`` and
+``tip_link`` is read from its joint list, fixed joints folded into the neighbouring
+transforms. Only the parse uses yourdfpy: the kinematics are redres' own (numpy, batched).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+from redres.errors import MissingExtraError, RedresError
+from redres.spatial.chain import JointType, SerialChain
+
+
+class UrdfError(RedresError):
+    """A URDF file cannot be read or has no usable chain between the given links."""
+
+
+def import_yourdfpy() -> Any:
+    """The ``yourdfpy`` module, or :class:`MissingExtraError` naming the ``urdf`` extra."""
+    try:
+        import yourdfpy
+    except ImportError:
+        raise MissingExtraError("yourdfpy", "urdf", "loading URDF robots") from None
+    return yourdfpy
+
+
+def load_urdf_model(path: str | os.PathLike[str]) -> Any:
+    """Parse a URDF file with yourdfpy (no meshes loaded)."""
+    yourdfpy = import_yourdfpy()
+    try:
+        return yourdfpy.URDF.load(
+            os.fspath(path),
+            build_scene_graph=True,
+            load_meshes=False,
+            build_collision_scene_graph=False,
+            load_collision_meshes=False,
+        )
+    except Exception as error:  # yourdfpy raises lxml, KeyError and ValueError alike
+        raise UrdfError(f"{os.fspath(path)}: cannot parse URDF: {error}") from None
+
+
+def chain_from_model(model: Any, base_link: str, tip_link: str) -> SerialChain:
+    """The serial chain from ``base_link`` to ``tip_link`` of a parsed yourdfpy model."""
+    joints = list(model.robot.joints)
+    links = {link.name for link in model.robot.links}
+    for name in (base_link, tip_link):
+        if name not in links:
+            raise UrdfError(f"no link {name!r} (links: {', '.join(sorted(links))})")
+    by_child = {j.child: j for j in joints}
+    path = []
+    link = tip_link
+    while link != base_link:
+        if link not in by_child:
+            raise UrdfError(f"link {tip_link!r} is not below {base_link!r} in the URDF tree")
+        joint = by_child[link]
+        path.append(joint)
+        link = joint.parent
+    path.reverse()
+    names: list[str] = []
+    types: list[JointType] = []
+    axes: list[np.ndarray] = []
+    origins: list[np.ndarray] = []
+    limits: list[tuple[float, float]] = []
+    pending = np.eye(4)
+    for joint in path:
+        origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
+        if joint.type == "fixed":
+            pending = pending @ origin
+            continue
+        if joint.type not in ("revolute", "continuous", "prismatic"):
+            raise UrdfError(f"joint {joint.name!r}: type {joint.type!r} is not supported")
+        if joint.mimic is not None:
+            raise UrdfError(f"joint {joint.name!r}: mimic joints in the chain are not supported")
+        origins.append(pending @ origin)
+        pending = np.eye(4)
+        names.append(joint.name)
+        types.append("prismatic" if joint.type == "prismatic" else "revolute")
+        axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, float)
+        axes.append(axis)
+        limit = joint.limit
+        if joint.type == "continuous" or limit is None or limit.lower is None:
+            limits.append((-np.inf, np.inf))
+        else:
+            limits.append((float(limit.lower), float(limit.upper)))
+    origins.append(pending)
+    if not names:
+        raise UrdfError(f"no moving joint between {base_link!r} and {tip_link!r}")
+    return SerialChain(
+        joint_names=tuple(names),
+        joint_types=tuple(types),
+        axes=np.array(axes),
+        origins=np.array(origins),
+        limits=np.array(limits),
+        base_link=base_link,
+        tip_link=tip_link,
+    )
+
+
+def load_chain(path: str | os.PathLike[str], base_link: str, tip_link: str) -> SerialChain:
+    """Load the chain from ``base_link`` to ``tip_link`` of the URDF file at ``path``."""
+    return chain_from_model(load_urdf_model(path), base_link, tip_link)
