@@ -1,0 +1,136 @@
+"""Progress bars for long runs: shown on an interactive terminal, silent otherwise.
+
+A thin helper around `tqdm <https://tqdm.github.io>`_: the bar is drawn on ``stderr`` only when
+``sys.stderr.isatty()`` (so logs, pipes, CI and tests stay quiet), and if tqdm cannot be
+imported it is silently absent. The numerical core never imports this module; the CLI and the
+drivers of long runs do.
+
+How to use it:
+
+* A sequential method through :func:`redres.runner.run_scenario`, whose ``on_progress``
+  receives the partial :class:`~redres.result.Result` after each pose: the bar is that callback::
+
+      with progress_bar(scenario.n_poses, f"{scenario.name} {method}") as bar:
+          run = run_scenario(scenario, method, on_progress=bar.on_result)
+
+* Several runs in a row (``redres compare``): one bar over every pose of every method, moved to
+  ``offset + len(result.steps)``::
+
+      with progress_bar(len(methods) * scenario.n_poses, "compare") as bar:
+          for k, method in enumerate(methods):
+              offset = k * scenario.n_poses
+              run_scenario(scenario, method,
+                           on_progress=lambda r, o=offset: bar.set(o + len(r.steps)))
+
+* A loop with its own stages (a DP over the poses, a grid): ``bar.update()`` per stage, and
+  ``bar.describe(text)`` for a short status such as the current layer size.
+"""
+
+from __future__ import annotations
+
+import sys
+from types import TracebackType
+from typing import Any, TextIO
+
+from redres.result import Result
+
+
+class ProgressBar:
+    """A progress bar over ``total`` units, or a no-op when disabled.
+
+    Create it with :func:`progress_bar`. Every method is safe to call when the bar is disabled.
+    """
+
+    def __init__(self, bar: Any | None) -> None:
+        self._bar = bar
+
+    @property
+    def enabled(self) -> bool:
+        """Whether a bar is drawn."""
+        return self._bar is not None
+
+    def update(self, n: int = 1) -> None:
+        """Advance by ``n`` units."""
+        if self._bar is not None:
+            self._bar.update(n)
+
+    def set(self, done: int) -> None:
+        """Move to ``done`` units (never backwards past zero)."""
+        if self._bar is not None:
+            self._bar.update(max(0, done) - self._bar.n)
+
+    def describe(self, text: str) -> None:
+        """Show ``text`` after the bar (e.g. the running total)."""
+        if self._bar is not None:
+            self._bar.set_postfix_str(text, refresh=False)
+
+    def on_result(self, result: Result) -> None:
+        """``on_progress`` callback of :func:`~redres.runner.run_scenario`: poses done so far."""
+        if self._bar is not None:
+            self.describe(f"\u03a3|\u0394q| = {result.total_displacement_l1:.3f} rad")
+            self.set(len(result.steps))
+
+    def close(self) -> None:
+        """Remove the bar from the terminal."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> ProgressBar:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+def progress_bar(
+    total: int,
+    description: str = "",
+    *,
+    unit: str = "pose",
+    enabled: bool | None = None,
+    stream: TextIO | None = None,
+) -> ProgressBar:
+    """A progress bar over ``total`` units on ``stream`` (default ``sys.stderr``).
+
+    Args:
+        total: number of units (poses, stages) of the whole job.
+        description: short text before the bar.
+        unit: name of one unit.
+        enabled: force the bar on or off; ``None`` draws it only if ``stream`` is a terminal.
+        stream: where to draw; default ``sys.stderr``.
+
+    Returns:
+        A :class:`ProgressBar`; a no-op one when disabled or when tqdm is not installed.
+    """
+    out = sys.stderr if stream is None else stream
+    if enabled is None:
+        enabled = _isatty(out)
+    if not enabled:
+        return ProgressBar(None)
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return ProgressBar(None)
+    bar = tqdm(
+        total=total,
+        desc=description,
+        unit=unit,
+        file=out,
+        leave=False,
+        dynamic_ncols=True,
+        mininterval=0.2,
+    )
+    return ProgressBar(bar)
+
+
+def _isatty(stream: TextIO) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # closed or replaced streams
+        return False

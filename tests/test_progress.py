@@ -1,0 +1,69 @@
+"""Progress bars: drawn on a terminal, silent on pipes, files and without tqdm."""
+
+from __future__ import annotations
+
+import io
+import sys
+
+import numpy as np
+import pytest
+
+from redres.progress import progress_bar
+from redres.result import Result, Status, StepRecord
+
+
+class FakeTerminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def partial_result(done: int, total: int = 10) -> Result:
+    steps = tuple(StepRecord(i + 1, True, 0.0, 0.0, 0.02, 0.1, 1, 1, 0.0) for i in range(done))
+    trajectory = np.cumsum(np.full((done + 1, 2), 0.05), axis=0)
+    return Result("m", trajectory, steps, Status.INTERRUPTED, "", total)
+
+
+def test_silent_when_the_stream_is_not_a_terminal() -> None:
+    stream = io.StringIO()
+    with progress_bar(10, "x", stream=stream) as bar:
+        assert not bar.enabled
+        bar.update()
+        bar.set(5)
+        bar.on_result(partial_result(3))
+    assert stream.getvalue() == ""
+
+
+def test_drawn_on_a_terminal_and_follows_the_partial_results() -> None:
+    stream = FakeTerminal()
+    bar = progress_bar(10, "paper-circle pattern_search", stream=stream)
+    assert bar.enabled
+    bar.on_result(partial_result(4))
+    bar._bar.refresh()  # type: ignore[union-attr]
+    assert bar._bar.n == 4  # type: ignore[union-attr]
+    text = stream.getvalue()
+    assert "paper-circle pattern_search" in text and "4/10" in text
+    assert "0.400 rad" in text  # the running total: 4 steps of |0.05| + |0.05|
+    bar.set(2)  # moving back is allowed (a restarted stage)
+    assert bar._bar.n == 2  # type: ignore[union-attr]
+    bar.close()
+    assert not bar.enabled
+    bar.update()  # a closed bar is a no-op
+
+
+def test_enabled_false_wins_over_a_terminal() -> None:
+    stream = FakeTerminal()
+    assert not progress_bar(10, stream=stream, enabled=False).enabled
+    assert stream.getvalue() == ""
+
+
+def test_silent_without_tqdm(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "tqdm", None)
+    stream = FakeTerminal()
+    bar = progress_bar(10, stream=stream)
+    assert not bar.enabled
+    bar.on_result(partial_result(3))
+    assert stream.getvalue() == ""
+
+
+def test_default_stream_is_stderr_and_pytest_is_not_a_terminal() -> None:
+    assert not progress_bar(10).enabled
