@@ -14,11 +14,11 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from redres.cli import catalog, run
+from redres.cli import catalog, plot, run
 from redres.cli.common import EXIT_INPUT, EXIT_INTERRUPTED, Parser
 from redres.errors import RedresError
 
-SUBCOMMAND_MODULES = [run, catalog]
+SUBCOMMAND_MODULES = [run, catalog, plot]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,6 +14,7 @@ from redres.cli.common import (
     sigterm_as_interrupt,
 )
 from redres.methods import method_names
+from redres.progress import progress_bar
 from redres.result import Status
 from redres.runner import Run, run_scenario
 
@@ -32,6 +33,11 @@ def register(sub: Any) -> None:
         "--keep-going",
         action="store_true",
         help="carry on past poses that cannot be met, marking them in the outputs",
+    )
+    run.add_argument(
+        "--plot",
+        action="store_true",
+        help="also draw arm.png, joints.png, clearance.png and motion.gif (extra 'plots')",
     )
     run.set_defaults(handler=cmd_run)
 
@@ -59,9 +65,20 @@ def print_run(run: Run, out_dir: Path) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     scenario, method = load_with_method(args.scenario, args.method)
     out_dir = args.out or Path("results") / f"{scenario.name}-{method}"
-    with sigterm_as_interrupt():
-        run = run_scenario(scenario, method, out_dir=out_dir, keep_going=args.keep_going)
+    if args.plot:
+        from redres.plots.backend import require_matplotlib
+
+        require_matplotlib()  # a missing extra fails before the solve, not after it
+    bar = progress_bar(scenario.n_poses, f"{scenario.name} {method}")
+    with sigterm_as_interrupt(), bar:
+        run = run_scenario(
+            scenario, method, out_dir=out_dir, keep_going=args.keep_going, on_progress=bar.on_result
+        )
     print_run(run, out_dir)
+    if args.plot and run.result.status is not Status.INTERRUPTED:
+        from redres.cli.plot import write_run_plots
+
+        write_run_plots(out_dir)
     return exit_code(run)
 
 

@@ -1,0 +1,86 @@
+"""The one place matplotlib is imported: lazily, with the Agg backend, never through pyplot.
+
+Figures are built as :class:`matplotlib.figure.Figure` objects with an Agg canvas attached, so
+no global pyplot state is touched and no display is needed. Pictures are written with fixed
+size and dpi and without the software tag, so the same inputs give the same bytes (for a given
+matplotlib and Pillow version).
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from redres.errors import MissingExtraError
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+
+def require_matplotlib() -> Any:
+    """Import matplotlib (Agg backend) or raise :class:`MissingExtraError` naming the extra."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise MissingExtraError("matplotlib", "plots", "plotting") from None
+    matplotlib.use("Agg", force=False)
+    return matplotlib
+
+
+def require_pillow() -> Any:
+    """Import Pillow's ``Image`` module or raise :class:`MissingExtraError` naming the extra."""
+    try:
+        from PIL import Image
+    except ImportError:
+        raise MissingExtraError("pillow", "plots", "animations") from None
+    return Image
+
+
+def new_figure(width_in: float, height_in: float, dpi: float) -> Figure:
+    """An empty figure of ``width_in`` x ``height_in`` inches at ``dpi``, with an Agg canvas."""
+    require_matplotlib()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(width_in, height_in), dpi=dpi)
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def png_bytes(figure: Figure) -> bytes:
+    """The figure as PNG bytes, at the figure's own dpi and size (no tight bounding box).
+
+    Keeping the figure's size and dpi means a point's pixel position in the file is exactly
+    what ``ax.transData`` gives (with y measured from the bottom).
+    """
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=figure.dpi, metadata={"Software": None})
+    return buffer.getvalue()
+
+
+def pixel_mapper(figure: Figure, ax: Any) -> Callable[[Any], Any]:
+    """A function mapping data points ``(..., 2)`` to pixels ``(..., 2)`` of :func:`png_bytes`.
+
+    The figure is drawn once (so the axes' limits and aspect are final); pixel coordinates are
+    ``(column, row)`` with rows counted from the top, as image libraries index them.
+    """
+    import numpy as np
+
+    figure.canvas.draw()
+    transform = ax.transData.frozen()
+    height = figure.get_figheight() * figure.dpi
+
+    def to_pixel(points: Any) -> Any:
+        array = np.asarray(points, dtype=float)
+        flat = transform.transform(array.reshape(-1, 2))
+        flat[:, 1] = height - flat[:, 1]
+        return flat.reshape(array.shape)
+
+    return to_pixel
+
+
+def data_to_pixel(figure: Figure, ax: Any, x: float, y: float) -> tuple[int, int]:
+    """Integer pixel ``(column, row)`` of one data point ``(x, y)`` (see :func:`pixel_mapper`)."""
+    column, row = pixel_mapper(figure, ax)((x, y))
+    return int(round(column)), int(round(row))

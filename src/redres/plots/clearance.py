@@ -1,0 +1,107 @@
+"""``clearance.png``: where the clearance gets tight, and how close each pose is to its target.
+
+Top: the clearance of each control point from its nearest obstacle and the smallest clearance
+of the pose (control points and links) [mm] against the pose index, with d0. Middle: position
+errors |dx|, |dy| [mm] against the per-axis tolerance. Bottom: the orientation error [deg]
+against its tolerance. Poses that miss a limit are marked with red crosses.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from redres.io.atomic import write_bytes_atomic
+from redres.plots import style
+from redres.plots.backend import new_figure, png_bytes
+from redres.plots.data import RunGeometry
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+FIGSIZE_IN = (8.0, 7.5)
+
+
+def clearance_figure(geo: RunGeometry) -> Figure:
+    """Clearance against d0 and pose errors against the tolerance (three panels)."""
+    figure = new_figure(*FIGSIZE_IN, style.DPI)
+    clear_ax, pos_ax, rot_ax = figure.subplots(
+        3, 1, sharex=True, gridspec_kw={"height_ratios": [1.4, 1, 1]}
+    )
+    poses = np.arange(1, geo.n_solved + 1)
+    _clearance_panel(clear_ax, geo, poses)
+    tol = geo.scenario.tolerance
+    errors = geo.errors
+    pos_ax.plot(poses, errors[:, 0] * 1e3, color="C0", lw=1.2, label="|dx|")
+    pos_ax.plot(poses, errors[:, 1] * 1e3, color="C1", lw=1.2, label="|dy|")
+    pos_ax.axhline(tol.position * 1e3, color=style.TOLERANCE, ls="--", lw=1.2, label="tolerance")
+    pos_ax.set_ylabel("position error [mm]")
+    pos_ax.set_ylim(
+        0, max(tol.position * 1e3, float(np.max(errors[:, :2], initial=0)) * 1e3) * 1.15
+    )
+    pos_ax.legend(loc="lower right", fontsize=8, ncol=3)
+    rot_ax.plot(poses, np.degrees(errors[:, 2]), color="C2", lw=1.2, label="|d\u03c6|")
+    rot_ax.axhline(math.degrees(tol.orientation), color=style.TOLERANCE, ls="--", lw=1.2)
+    rot_ax.set_ylabel("orientation error [deg]")
+    top = max(math.degrees(tol.orientation), float(np.degrees(np.max(errors[:, 2], initial=0))))
+    rot_ax.set_ylim(0, top * 1.15)
+    rot_ax.set_xlabel("pose index")
+    unmet = np.flatnonzero(geo.unmet()) + 1
+    for ax in (clear_ax, pos_ax, rot_ax):
+        ax.grid(True, color=style.GRID, linewidth=0.6)
+        ax.set_xlim(0, max(1, geo.scenario.n_poses))
+        for pose in unmet:
+            ax.axvline(pose, color="red", alpha=0.25, lw=2)
+    if unmet.size:
+        clear_ax.plot([], [], color="red", alpha=0.4, lw=2, label=f"pose not met ({unmet.size})")
+    if clear_ax.get_legend_handles_labels()[0]:
+        clear_ax.legend(loc="best", fontsize=8)
+    clear_ax.set_title(geo.title(), fontsize=10)
+    figure.subplots_adjust(left=0.1, right=0.97, top=0.95, bottom=0.07, hspace=0.1)
+    return figure
+
+
+def _clearance_panel(axis: Any, geo: RunGeometry, poses: np.ndarray) -> None:
+    finite = np.isfinite(geo.clearance[1:])
+    if finite.any():
+        # Wide and pale underneath, so the control point that sets it stays visible on top.
+        axis.plot(poses, geo.clearance[1:] * 1e3, color="black", lw=5, alpha=0.25, label="smallest")
+        tight = geo.tightest_pose()
+        if tight is not None:
+            value = geo.clearance[tight] * 1e3
+            axis.annotate(
+                f"min {value:.2f} mm at pose {tight}",
+                xy=(tight, value),
+                xytext=(0, 22),
+                textcoords="offset points",
+                ha="center",
+                fontsize=8,
+                arrowprops={"arrowstyle": "->", "lw": 0.8},
+            )
+    points = geo.scenario.clearance.control_points
+    for c, (link, fraction) in enumerate(points):
+        axis.plot(
+            poses,
+            geo.point_clearance[1:, c] * 1e3,
+            lw=1.0,
+            color=f"C{c + 4}",
+            label=f"control point: link {link} at {fraction:g}",
+        )
+    if geo.d0 > 0:
+        axis.axhline(geo.d0 * 1e3, color=style.TOLERANCE, ls="--", lw=1.2, label="d0")
+    axis.set_ylabel("clearance [mm]")
+    low = [geo.d0 * 1e3]
+    if finite.any():
+        low.append(float(np.min(geo.clearance[1:][finite])) * 1e3)
+    axis.set_ylim(bottom=min(0.0, *low))
+
+
+def write_clearance_plot(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
+    """Write ``clearance.png`` into ``folder``; returns its path."""
+    target = Path(folder) / "clearance.png"
+    write_bytes_atomic(target, png_bytes(clearance_figure(geo)))
+    return target

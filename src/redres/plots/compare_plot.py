@@ -1,0 +1,108 @@
+"""``compare.png``: several methods on one scenario, read from a compare folder's files.
+
+A compare folder holds one result folder per method (``DIR/<method>/`` with ``trajectory.csv``
+and ``scenario.toml``). Top panel: the cumulative joint motion
+:math:`\\sum_{i' \\le i} \\sum_j |\\Delta q_{i'j}|` [rad] against the pose index, one line per
+method. Bottom panel: each method's smallest clearance per pose [mm] against d0.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from redres.errors import RedresError
+from redres.io.atomic import write_bytes_atomic
+from redres.plots import style
+from redres.plots.backend import new_figure, png_bytes
+from redres.plots.data import RunGeometry, load_geometry
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+FIGSIZE_IN = (8.0, 6.5)
+
+
+def method_folders(
+    compare_dir: str | os.PathLike[str], methods: list[str] | None = None
+) -> list[Path]:
+    """The per-method result folders of a compare folder, sorted by name unless ``methods``.
+
+    Raises:
+        RedresError: a named method has no result folder, or the folder holds none at all.
+    """
+    root = Path(compare_dir)
+    if methods is not None:
+        folders = [root / m for m in methods]
+        missing = [f.name for f in folders if not (f / "trajectory.csv").is_file()]
+        if missing:
+            raise RedresError(f"{root}: no result folder for {', '.join(missing)}")
+        return folders
+    folders = (
+        sorted(f for f in root.iterdir() if f.is_dir() and (f / "trajectory.csv").is_file())
+        if root.is_dir()
+        else []
+    )
+    if not folders:
+        raise RedresError(f"{root}: not a compare folder (no <method>/trajectory.csv)")
+    return folders
+
+
+def compare_figure(runs: list[RunGeometry]) -> Figure:
+    """Cumulative joint motion and smallest clearance per pose, one line per method."""
+    figure = new_figure(*FIGSIZE_IN, style.DPI)
+    motion_ax, clear_ax = figure.subplots(2, 1, sharex=True)
+    n_poses = max(run.scenario.n_poses for run in runs)
+    d0_values = sorted({run.d0 for run in runs})
+    for k, run in enumerate(runs):
+        color = f"C{k % 10}"
+        poses = np.arange(run.trajectory.shape[0])
+        cumulative = np.concatenate(
+            [[0.0], np.cumsum(np.sum(np.abs(np.diff(run.trajectory, axis=0)), axis=1))]
+        )
+        label = (
+            f"{run.method}: {run.n_solved}/{run.scenario.n_poses} poses, {cumulative[-1]:.3f} rad"
+        )
+        motion_ax.plot(poses, cumulative, color=color, lw=1.6, label=label)
+        if np.isfinite(run.clearance[1:]).any():
+            clear_ax.plot(poses[1:], run.clearance[1:] * 1e3, color=color, lw=1.3, label=run.method)
+    for d0 in d0_values:
+        if d0 > 0:
+            clear_ax.axhline(
+                d0 * 1e3, color=style.TOLERANCE, ls="--", lw=1.2, label=f"d0 = {d0 * 1e3:g} mm"
+            )
+    motion_ax.set_ylabel("cumulative \u03a3|\u0394q| [rad]")
+    motion_ax.legend(loc="upper left", fontsize=8)
+    motion_ax.set_title(f"{runs[0].scenario.name}: {len(runs)} method(s)", fontsize=10)
+    clear_ax.set_ylabel("smallest clearance [mm]")
+    clear_ax.set_xlabel("pose index")
+    if clear_ax.get_legend_handles_labels()[0]:
+        clear_ax.legend(loc="best", fontsize=8)
+    for ax in (motion_ax, clear_ax):
+        ax.grid(True, color=style.GRID, linewidth=0.6)
+        ax.set_xlim(0, max(1, n_poses))
+    figure.subplots_adjust(left=0.1, right=0.97, top=0.94, bottom=0.09, hspace=0.08)
+    return figure
+
+
+def write_compare_plot(compare_dir: Path, methods: list[str] | None = None) -> Path:
+    """Write ``compare.png`` into ``compare_dir`` from its per-method result folders.
+
+    Args:
+        compare_dir: the folder ``redres compare --out`` wrote (``<method>/`` subfolders).
+        methods: the methods to draw, in this order; ``None`` draws every subfolder holding a
+            ``trajectory.csv``, sorted by name.
+
+    Returns:
+        The path of ``compare.png``.
+    """
+    folders = method_folders(compare_dir, methods)
+    # The folder name is the comparison's key (``DIR/<method>/``), so it labels the lines.
+    runs = [dataclasses.replace(load_geometry(folder), method=folder.name) for folder in folders]
+    target = Path(compare_dir) / "compare.png"
+    write_bytes_atomic(target, png_bytes(compare_figure(runs)))
+    return target

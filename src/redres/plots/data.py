@@ -1,0 +1,180 @@
+"""What the pictures show, computed from a trajectory and its scenario alone.
+
+A :class:`RunGeometry` holds the forward kinematics of every configuration (eq. 9: absolute
+link angles are cumulative sums of the joint angles), the control points (joint ``link - 1``
+plus ``fraction`` of the way to joint ``link``, links numbered from 1), the clearances and the
+pose errors. It is built with the numerical core (:func:`redres.build_problem`); the core never
+imports this package.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from redres.errors import RedresError
+from redres.problem import Problem, build_problem
+from redres.robots.base import FloatArray
+from redres.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class RunGeometry:
+    """A trajectory with everything the pictures need.
+
+    Attributes:
+        scenario: the scenario the trajectory solves.
+        trajectory: ``(k + 1, n)`` joints [rad]; row 0 the initial joints, row i pose i.
+        method: method name (from the summary, or ``""``).
+        summary: the run's ``summary.json`` (may be empty).
+        joints: ``(k + 1, n + 1, 2)`` base, joint and tool-tip positions [m].
+        control_points: ``(k + 1, c, 2)`` control point positions [m].
+        clearance: ``(k + 1,)`` smallest clearance of control points and links [m]
+            (``inf`` when nothing is checked).
+        point_clearance: ``(k + 1, c)`` clearance of each control point from its nearest
+            obstacle [m].
+        errors: ``(k, 3)`` |dx| [m], |dy| [m], |wrapped dphi| [rad] of poses 1..k.
+    """
+
+    scenario: Scenario
+    trajectory: FloatArray
+    method: str
+    summary: dict[str, Any]
+    joints: FloatArray = field(repr=False)
+    control_points: FloatArray = field(repr=False)
+    clearance: FloatArray = field(repr=False)
+    point_clearance: FloatArray = field(repr=False)
+    errors: FloatArray = field(repr=False)
+
+    @property
+    def n_solved(self) -> int:
+        """Number k of poses in the trajectory (rows after the initial one)."""
+        return int(self.trajectory.shape[0] - 1)
+
+    @property
+    def d0(self) -> float:
+        """Clearance d0 [m]."""
+        return self.scenario.clearance.min_distance
+
+    @property
+    def total_l1(self) -> float:
+        r""":math:`\sum_i \sum_j |\Delta q_{ij}|` [rad]."""
+        return float(np.sum(np.abs(np.diff(self.trajectory, axis=0))))
+
+    def unmet(self) -> FloatArray:
+        """``(k,)`` bool: pose i + 1 misses its tolerance or d0 (by more than 1e-9)."""
+        tol = self.scenario.tolerance
+        limits = np.array([tol.position, tol.position, tol.orientation])
+        bad_pose = np.any(self.errors > limits + 1e-9, axis=-1)
+        bad_clearance = self.clearance[1:] < self.d0 - 1e-9
+        return np.asarray(bad_pose | bad_clearance)
+
+    def tightest_pose(self) -> int | None:
+        """Pose index (1..k) with the smallest clearance, or ``None`` if nothing is checked."""
+        if self.n_solved == 0 or not np.isfinite(self.clearance[1:]).any():
+            return None
+        return int(np.argmin(self.clearance[1:])) + 1
+
+    def title(self) -> str:
+        """``scenario - method: k/N poses, sum|dq| = ... rad``."""
+        method = f" - {self.method}" if self.method else ""
+        return (
+            f"{self.scenario.name}{method}: {self.n_solved}/{self.scenario.n_poses} poses, "
+            f"\u03a3|\u0394q| = {self.total_l1:.3f} rad"
+        )
+
+
+def geometry(
+    scenario: Scenario, trajectory: FloatArray, summary: dict[str, Any] | None = None
+) -> RunGeometry:
+    """Compute a :class:`RunGeometry` for ``trajectory`` ``(k + 1, n)`` [rad]."""
+    traj = np.asarray(trajectory, dtype=float)
+    if traj.ndim != 2 or traj.shape[0] < 1 or traj.shape[1] != scenario.robot.n_joints:
+        raise RedresError(
+            f"trajectory of shape {traj.shape} does not fit the "
+            f"{scenario.robot.n_joints}-joint robot of scenario {scenario.name!r}"
+        )
+    summary = dict(summary or {})
+    problem = build_problem(scenario)
+    joints = problem.robot.joint_positions(traj)
+    if joints.shape[-1] != 2:
+        raise RedresError("the pictures draw planar arms only")
+    k = traj.shape[0] - 1
+    errors = (
+        problem.pose_errors(traj[1:], problem.targets[:k])
+        if k > 0
+        else np.zeros((0, problem.targets.shape[1]))
+    )
+    return RunGeometry(
+        scenario=scenario,
+        trajectory=traj,
+        method=str(summary.get("method", "")),
+        summary=summary,
+        joints=joints,
+        control_points=problem.robot.control_points(traj, problem.control_points),
+        clearance=_min_clearance(problem, traj),
+        point_clearance=_point_clearance(problem, traj),
+        errors=errors,
+    )
+
+
+def _min_clearance(problem: Problem, traj: FloatArray) -> FloatArray:
+    values = problem.clearances(traj)
+    if values.shape[-1] == 0:
+        return np.full(traj.shape[0], math.inf)
+    return np.asarray(np.min(values, axis=-1), dtype=float)
+
+
+def _point_clearance(problem: Problem, traj: FloatArray) -> FloatArray:
+    """Clearance of each control point from its nearest obstacle, ``(k + 1, c)`` [m]."""
+    n_points = problem.control_points.shape[0]
+    n_obstacles = problem.obstacle_radii.size
+    if n_points == 0 or n_obstacles == 0:
+        return np.zeros((traj.shape[0], 0))
+    values = problem.clearances(traj)[:, : n_points * n_obstacles]
+    return np.asarray(np.min(values.reshape(-1, n_points, n_obstacles), axis=-1), dtype=float)
+
+
+def load_geometry(folder: str | os.PathLike[str], default_method: str = "") -> RunGeometry:
+    """Read a result folder (``scenario.toml``, ``trajectory.csv``, optional ``summary.json``).
+
+    Args:
+        folder: the result folder.
+        default_method: method name to show when the folder has no summary naming one.
+    """
+    import json
+
+    from redres.io.trajectory import read_trajectory
+    from redres.scenario_file import load_scenario
+
+    path = Path(folder)
+    for name in ("scenario.toml", "trajectory.csv"):
+        if not (path / name).is_file():
+            raise RedresError(f"{path}: not a result folder (no {name})")
+    summary: dict[str, Any] = {}
+    if (path / "summary.json").is_file():
+        try:
+            summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
+        except json.JSONDecodeError as error:
+            raise RedresError(f"{path / 'summary.json'}: invalid JSON: {error}") from None
+    scenario = load_scenario(path / "scenario.toml")
+    if not summary.get("method") and default_method:
+        summary["method"] = default_method
+    return geometry(scenario, read_trajectory(path / "trajectory.csv"), summary)
+
+
+def drawn_poses(n_solved: int, max_drawn: int = 24) -> list[int]:
+    """Every k-th pose index 0..n_solved, k chosen so at most ``max_drawn + 1`` are drawn.
+
+    The first (initial) and the last configuration are always included.
+    """
+    stride = max(1, math.ceil(n_solved / max_drawn))
+    indices = list(range(0, n_solved + 1, stride))
+    if indices[-1] != n_solved:
+        indices.append(n_solved)
+    return indices

@@ -1,0 +1,68 @@
+"""``joints.png``: which joint does the work, and where a method jumps.
+
+Top panel: each joint angle :math:`q_j` [rad] against the pose index 0..k. Bottom panel: the
+per-step motion :math:`|\\Delta q_{ij}| = |q_{ij} - q_{(i-1)j}|` [deg] of each joint against
+the pose index 1..k, with the per-step search box :math:`\\Delta\\theta_j` as dotted lines when
+the scenario sets one. Each joint's legend entry carries its total :math:`\\sum_i |\\Delta q_{ij}|`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from redres.io.atomic import write_bytes_atomic
+from redres.plots import style
+from redres.plots.backend import new_figure, png_bytes
+from redres.plots.data import RunGeometry
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+FIGSIZE_IN = (8.0, 6.5)
+
+
+def joints_figure(geo: RunGeometry) -> Figure:
+    """Joint angles and per-step joint motion against the pose index (two panels)."""
+    figure = new_figure(*FIGSIZE_IN, style.DPI)
+    top, bottom = figure.subplots(2, 1, sharex=True)
+    traj = geo.trajectory
+    poses = np.arange(traj.shape[0])
+    steps_deg = np.degrees(np.abs(np.diff(traj, axis=0)))
+    colors = [f"C{j}" for j in range(traj.shape[1])]
+    for j in range(traj.shape[1]):
+        total = math.radians(float(np.sum(steps_deg[:, j])))
+        label = f"q{j + 1}  (\u03a3|\u0394q{j + 1}| = {total:.2f} rad)"
+        top.plot(poses, traj[:, j], color=colors[j], linewidth=1.5, label=label)
+        if steps_deg.shape[0]:
+            bottom.plot(
+                poses[1:], steps_deg[:, j], color=colors[j], linewidth=1.2, marker=".", ms=3
+            )
+    bounds = geo.scenario.solver.step_bounds
+    if bounds is not None:
+        for j, bound in enumerate(bounds):
+            bottom.axhline(math.degrees(bound), color=colors[j], linestyle=":", linewidth=1.0)
+        bottom.plot([], [], color="gray", linestyle=":", label="per-step box \u0394\u03b8_j")
+        bottom.legend(loc="upper right", fontsize=8)
+    top.set_ylabel("joint angle [rad]")
+    top.legend(loc="best", fontsize=8, ncol=2)
+    top.grid(True, color=style.GRID, linewidth=0.6)
+    top.set_title(geo.title(), fontsize=10)
+    bottom.set_ylabel("|\u0394q| per step [deg]")
+    bottom.set_xlabel("pose index")
+    bottom.set_ylim(bottom=0)
+    bottom.grid(True, color=style.GRID, linewidth=0.6)
+    bottom.set_xlim(0, max(1, geo.scenario.n_poses))
+    figure.subplots_adjust(left=0.1, right=0.97, top=0.94, bottom=0.09, hspace=0.08)
+    return figure
+
+
+def write_joints_plot(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
+    """Write ``joints.png`` into ``folder``; returns its path."""
+    target = Path(folder) / "joints.png"
+    write_bytes_atomic(target, png_bytes(joints_figure(geo)))
+    return target

@@ -1,0 +1,280 @@
+"""The pictures: they exist, are not blank, and draw the scenario where it is.
+
+Most tests use the first 10 poses of paper-circle (a second or two to solve). The pixel tests
+map data coordinates [m] to pixels with the axes' own transform and check colours there.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import io
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from redres.cli import main
+from redres.errors import MissingExtraError, RedresError
+from redres.plots import (
+    arm_figure,
+    geometry,
+    load_geometry,
+    style,
+    write_compare_plot,
+    write_plots,
+)
+from redres.plots.backend import pixel_mapper, png_bytes, require_matplotlib
+from redres.plots.data import drawn_poses
+from redres.plots.motion import MAX_FRAMES, frame_poses, motion_gif_bytes
+
+from .short_run import make_short_run
+
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("matplotlib") is None, reason="needs the plots extra (matplotlib)"
+)
+WHITE = (255, 255, 255)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return make_short_run(tmp_path_factory.mktemp("plots") / "run", steps=10)
+
+
+def rgb(color: str) -> tuple[int, int, int]:
+    value = color.lstrip("#")
+    return (int(value[0:2], 16), int(value[2:4], 16), int(value[4:6], 16))
+
+
+def close(pixel: tuple[int, ...], color: tuple[int, int, int], tol: int = 30) -> bool:
+    return all(abs(int(a) - b) <= tol for a, b in zip(pixel[:3], color, strict=True))
+
+
+def non_background_fraction(image: Image.Image) -> float:
+    pixels = np.asarray(image.convert("RGB"), dtype=int)
+    return float(np.mean(np.any(pixels < 245, axis=-1)))
+
+
+def segment_pixel_distance(point: np.ndarray, polylines: list[np.ndarray]) -> float:
+    """Smallest distance [px] from ``point`` to any segment of the polylines (pixel coords)."""
+    best = math.inf
+    for line in polylines:
+        if len(line) == 1:
+            best = min(best, float(np.linalg.norm(point - line[0])))
+            continue
+        a, ab = line[:-1], np.diff(line, axis=0)
+        length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-12)
+        t = np.clip(np.sum((point - a) * ab, axis=1) / length2, 0.0, 1.0)
+        best = min(best, float(np.min(np.linalg.norm(point - (a + t[:, None] * ab), axis=1))))
+    return best
+
+
+def test_forward_kinematics_of_the_pictures_is_eq_9(run_dir: Path) -> None:
+    """Joints and control points against a plain re-implementation of eq. (9)."""
+    geo = load_geometry(run_dir)
+    lengths = np.array(geo.scenario.robot.link_lengths)
+    for row, q in enumerate(geo.trajectory):
+        angles = np.cumsum(q)
+        tips = np.cumsum(lengths[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1), 0)
+        expected = np.vstack([[0.0, 0.0], tips])
+        np.testing.assert_allclose(geo.joints[row], expected, atol=1e-12)
+        for c, (link, fraction) in enumerate(geo.scenario.clearance.control_points):
+            point = expected[link - 1] + fraction * (expected[link] - expected[link - 1])
+            np.testing.assert_allclose(geo.control_points[row, c], point, atol=1e-12)
+            distance = np.linalg.norm(point - np.array([0.2, 0.0])) - 0.03
+            assert geo.point_clearance[row, c] == pytest.approx(distance, abs=1e-12)
+    assert geo.n_solved == 10
+    assert not geo.unmet().any()
+
+
+def test_write_plots_writes_four_non_blank_pictures(run_dir: Path) -> None:
+    written = write_plots(run_dir)
+    assert [p.name for p in written] == ["arm.png", "joints.png", "clearance.png", "motion.gif"]
+    sizes = {"arm.png": (800, 700), "joints.png": (800, 650), "clearance.png": (800, 750)}
+    for name, size in sizes.items():
+        image = Image.open(run_dir / name)
+        assert image.size == size
+        fraction = non_background_fraction(image)
+        assert 0.05 < fraction < 0.9, (name, fraction)
+        assert np.asarray(image.convert("L"), dtype=float).std() > 10
+    gif = Image.open(run_dir / "motion.gif")
+    assert gif.n_frames == len(frame_poses(10)) == 11
+    assert gif.size == (320, 320)
+    assert (run_dir / "motion.gif").stat().st_size < 2_000_000
+
+
+def test_arm_picture_draws_the_obstacle_where_the_scenario_puts_it(run_dir: Path) -> None:
+    geo = load_geometry(run_dir)
+    figure = arm_figure(geo)
+    ax = figure.axes[0]
+    image = Image.open(io.BytesIO(png_bytes(figure))).convert("RGB")
+    assert image.size == (800, 700)
+    to_pixel = pixel_mapper(figure, ax)
+    (obstacle,) = geo.scenario.obstacles
+    center, r = np.array(obstacle.center), obstacle.radius
+    assert tuple(center) == (0.2, 0.0)
+
+    # Everything else that is drawn, in pixels: arms, control point traces, the path.
+    drawn = [geo.joints[i] for i in range(geo.joints.shape[0])]
+    drawn += [geo.control_points[:, c] for c in range(geo.control_points.shape[1])]
+    drawn.append(geo.scenario.targets[:, :2])
+    drawn_px = [to_pixel(line) for line in drawn]
+    legend = ax.get_legend().get_window_extent()
+
+    def pixel_at(point: np.ndarray) -> tuple[int, ...]:
+        column, row = np.round(to_pixel(point)).astype(int)
+        return tuple(image.getpixel((int(column), int(row))))
+
+    def free(point: np.ndarray, margin: float = 10.0) -> bool:
+        p = to_pixel(point)
+        in_legend = legend.x0 - 5 <= p[0] <= legend.x1 + 5 and (
+            legend.y0 - 5 <= image.size[1] - p[1] <= legend.y1 + 5
+        )
+        return not in_legend and segment_pixel_distance(p, drawn_px) > margin
+
+    angles = np.radians(np.arange(0, 360, 5))
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    checked = [p for p in center + r * ring if free(p)]
+    assert len(checked) >= 20  # most of the outline is clear of the arm on 10 poses
+    for point in checked:
+        assert close(pixel_at(point), rgb(style.OBSTACLE_EDGE)), (point, pixel_at(point))
+    # Well inside the disc and off every line: the fill colour.
+    inside = [p for p in center + 0.5 * r * ring if free(p)]
+    assert len(inside) >= 20
+    for point in inside:
+        assert close(pixel_at(point), rgb(style.OBSTACLE_FILL)), (point, pixel_at(point))
+    # Outside the disc and the d0 ring, off every line: background (white or grid), no red.
+    outside = [p for p in center + 3.0 * r * ring if free(p)]
+    assert len(outside) >= 20
+    for point in outside:
+        pixel = pixel_at(point)
+        assert close(pixel, WHITE, tol=12) or close(pixel, rgb(style.GRID), tol=12), pixel
+    # The swapped centre (0, 0.2) as printed in the paper holds no obstacle.
+    assert not close(pixel_at(np.array([0.0, 0.2 - r])), rgb(style.OBSTACLE_EDGE), tol=60)
+
+
+def test_arm_picture_draws_the_d0_ring_and_the_initial_configuration(run_dir: Path) -> None:
+    geo = load_geometry(run_dir)
+    figure = arm_figure(geo)
+    ax = figure.axes[0]
+    image = Image.open(io.BytesIO(png_bytes(figure))).convert("RGB")
+    to_pixel = pixel_mapper(figure, ax)
+    center, r, d0 = np.array([0.2, 0.0]), 0.03, geo.d0
+
+    def pixel_at(point: np.ndarray) -> tuple[int, ...]:
+        column, row = np.round(to_pixel(point)).astype(int)
+        return tuple(image.getpixel((int(column), int(row))))
+
+    def ring_fraction(radius: float) -> float:
+        angles = np.radians(np.arange(180, 360, 1.0))  # the half the 10 poses leave free
+        points = center + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        hits = [close(pixel_at(p), rgb(style.RING), tol=50) for p in points]
+        return sum(hits) / len(hits)
+
+    assert ring_fraction(r + d0) > 0.3  # dashed: about half of it is drawn
+    assert ring_fraction(r + 2 * d0) < 0.02
+    # The initial configuration in black, on top: midpoints of its first three links.
+    for link in range(3):
+        middle = (geo.joints[0, link] + geo.joints[0, link + 1]) / 2
+        assert close(pixel_at(middle), rgb(style.INITIAL), tol=40), (link, pixel_at(middle))
+
+
+def test_pictures_are_deterministic(run_dir: Path) -> None:
+    geo = load_geometry(run_dir)
+    assert png_bytes(arm_figure(geo)) == png_bytes(arm_figure(geo))
+    assert motion_gif_bytes(geo) == motion_gif_bytes(geo)
+
+
+def test_motion_frames_are_distinct_and_few() -> None:
+    assert frame_poses(120)[0] == 0 and frame_poses(120)[-1] == 120
+    assert len(frame_poses(120)) <= MAX_FRAMES
+    assert len(frame_poses(1000)) == MAX_FRAMES
+    assert frame_poses(0) == [0]
+
+
+def test_gif_frames_show_the_arm_moving(run_dir: Path) -> None:
+    gif = Image.open(io.BytesIO(motion_gif_bytes(load_geometry(run_dir))))
+    gif.seek(0)
+    first = np.asarray(gif.convert("RGB"), dtype=int)
+    gif.seek(gif.n_frames - 1)
+    last = np.asarray(gif.convert("RGB"), dtype=int)
+    assert np.mean(np.any(first != last, axis=-1)) > 0.005
+
+
+def test_drawn_poses_keep_the_picture_readable() -> None:
+    assert drawn_poses(120) == list(range(0, 121, 5))
+    assert drawn_poses(10) == list(range(11))
+    assert drawn_poses(121)[-1] == 121 and len(drawn_poses(121)) <= 26
+
+
+def test_partial_and_unmet_trajectories_are_drawn(run_dir: Path, tmp_path: Path) -> None:
+    geo = load_geometry(run_dir)
+    bad = geo.trajectory[:5].copy()
+    bad[3, 0] += 0.2  # pose 3 now misses its target
+    partial = geometry(geo.scenario, bad, geo.summary)
+    assert partial.n_solved == 4
+    assert list(np.flatnonzero(partial.unmet()) + 1) == [3]
+    figure = arm_figure(partial)
+    labels = [t.get_text() for t in figure.axes[0].get_legend().get_texts()]
+    assert "pose not met (1)" in labels
+    assert "4/10 poses" in figure.axes[0].get_title()
+
+
+def test_geometry_rejects_a_trajectory_of_the_wrong_width(run_dir: Path) -> None:
+    geo = load_geometry(run_dir)
+    with pytest.raises(RedresError, match="does not fit"):
+        geometry(geo.scenario, np.zeros((3, 3)))
+
+
+def test_compare_plot_reads_method_folders(run_dir: Path, tmp_path: Path) -> None:
+    import shutil
+
+    compare = tmp_path / "cmp"
+    shutil.copytree(run_dir, compare / "pattern_search")
+    make_short_run(compare / "shorter", steps=6)
+    path = write_compare_plot(compare)
+    assert path == compare / "compare.png"
+    image = Image.open(path)
+    assert image.size == (800, 650)
+    assert non_background_fraction(image) > 0.03
+    assert write_compare_plot(compare, ["shorter"]).is_file()
+    with pytest.raises(RedresError, match="no result folder for nope"):
+        write_compare_plot(compare, ["nope"])
+    with pytest.raises(RedresError, match="not a compare folder"):
+        write_compare_plot(tmp_path / "empty")
+
+
+def test_missing_matplotlib_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    with pytest.raises(MissingExtraError, match=r"redres\[plots\]"):
+        require_matplotlib()
+
+
+def test_run_plot_without_matplotlib_fails_before_solving(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    out = tmp_path / "out"
+    assert main(["run", "--plot", "--out", str(out)]) == 2
+    assert "redres[plots]" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_cli_run_plot_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from .short_run import short_scenario_text
+
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(short_scenario_text(4))
+    out = tmp_path / "run"
+    assert main(["run", str(scenario), "--out", str(out), "--plot"]) == 0
+    captured = capsys.readouterr()
+    assert "pictures         arm.png, joints.png, clearance.png, motion.gif" in captured.out
+    assert captured.err == ""  # no progress bar when stderr is not a terminal
+    for name in ("arm.png", "joints.png", "clearance.png", "motion.gif"):
+        (out / name).unlink()
+    assert main(["plot", str(out), "--no-gif"]) == 0
+    assert (out / "arm.png").is_file() and not (out / "motion.gif").exists()
+    assert main(["plot", str(tmp_path / "missing")]) == 2
+    assert "not a result folder" in capsys.readouterr().err
