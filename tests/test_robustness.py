@@ -95,7 +95,8 @@ def test_same_input_same_bytes(tmp_path: Path) -> None:
 
 def test_a_killed_run_leaves_complete_consistent_outputs(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    scenario = write(tmp_path, paper_text(steps=120))
+    # The NumPy backend is slow enough (~40 s) to be killed mid-way.
+    scenario = write(tmp_path, paper_text(steps=120, options='backend = "numpy"'))
     process = subprocess.Popen(
         [sys.executable, "-m", "redres", "run", str(scenario), "--out", str(out)],
         stdout=subprocess.PIPE,

@@ -30,6 +30,13 @@ class PatternSearchStepSolver:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
 
     def solve_step(self, step: StepProblem) -> StepOutcome:
+        # Imported here: the planar module imports this package's submodules.
+        from redres.solvers.pattern_search.planar import alps_minimize_planar, kernel_applies
+
+        if kernel_applies(step, self.options):
+            result = alps_minimize_planar(step, self.options, self.rng)
+            message = "" if result.feasible else f"no feasible point found ({result.reason})"
+            return StepOutcome(result.x, result.evaluations, result.iterations, message)
         result = alps_minimize(
             step.objective,
             step.constraints,

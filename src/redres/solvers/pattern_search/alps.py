@@ -38,6 +38,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -122,10 +123,49 @@ def alps_minimize(
     ``options.restarts`` further runs start from points drawn uniformly in the bounds by
     ``rng`` (bounded coordinates only), each with a fresh evaluation budget.
     """
-    x_start = np.clip(np.asarray(x0, dtype=float), lower, upper)
     best = _BestFeasible()
     totals = np.zeros(3, dtype=int)  # evaluations, iterations, polls
-    run = _alps_run(objective, constraints, x_start, lower, upper, options, rng, best, totals)
+
+    def run(x: FloatArray) -> AlpsResult:
+        return _alps_run(objective, constraints, x, lower, upper, options, rng, best, totals)
+
+    def restore(x: FloatArray) -> FloatArray:
+        return _restore_feasibility(constraints, x, lower, upper, options, rng, totals)
+
+    return drive_restarts(run, restore, best, x0, lower, upper, options, rng, totals)
+
+
+class BestRecord(Protocol):
+    """The best feasible point seen so far (``x`` is ``None`` until one is seen)."""
+
+    @property
+    def x(self) -> FloatArray | None: ...
+
+    @property
+    def f(self) -> float: ...
+
+    @property
+    def c_max(self) -> float: ...
+
+
+def drive_restarts(
+    run: Callable[[FloatArray], AlpsResult],
+    restore: Callable[[FloatArray], FloatArray],
+    best: BestRecord,
+    x0: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    options: PatternSearchOptions,
+    rng: np.random.Generator,
+    totals: np.ndarray,
+) -> AlpsResult:
+    """One run from ``x0``, then the restarts of ``options.restarts`` while nothing is feasible.
+
+    Shared by the NumPy implementation and the compiled planar kernel, so both restart the same
+    way from the same random points.
+    """
+    x_start = np.clip(np.asarray(x0, dtype=float), lower, upper)
+    last = run(x_start.copy())
     finite = np.isfinite(lower) & np.isfinite(upper)
     for attempt in range(options.restarts):
         if best.x is not None:
@@ -134,17 +174,14 @@ def alps_minimize(
             x_start = np.where(
                 finite, rng.uniform(np.where(finite, lower, 0), np.where(finite, upper, 1)), x_start
             )
-        x_restored = _restore_feasibility(constraints, x_start, lower, upper, options, rng, totals)
-        run = _alps_run(
-            objective, constraints, x_restored, lower, upper, options, rng, best, totals
-        )
+        last = run(restore(x_start.copy()))
     evaluations, iterations, polls = (int(v) for v in totals)
     if best.x is not None:
         return AlpsResult(
-            best.x, best.f, True, best.c_max, evaluations, iterations, polls, run.reason
+            best.x, best.f, True, best.c_max, evaluations, iterations, polls, last.reason
         )
     return AlpsResult(
-        run.x, run.fx, False, run.max_constraint, evaluations, iterations, polls, run.reason
+        last.x, last.fx, False, last.max_constraint, evaluations, iterations, polls, last.reason
     )
 
 

@@ -23,6 +23,7 @@ _RANGES = {
 
 PollMethod = Literal["gps_2n", "gps_np1"]
 PollOrder = Literal["consecutive", "success", "random"]
+Backend = Literal["auto", "numpy"]
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,11 @@ class PatternSearchOptions:
             on the constraint violation alone, from the start point (first attempt) or from a
             random point of the bounds (later ones), then runs the augmented Lagrangian from
             there, with a fresh evaluation budget.
+        backend: ``"auto"`` solves planar arms with the compiled kernel of
+            :mod:`~redres.solvers.pattern_search.planar_kernel` (numba from the ``fast`` extra,
+            or the same code interpreted without it: identical results) and everything else
+            with NumPy; ``"numpy"`` always uses the batched NumPy implementation (same
+            algorithm, results differ in the last bits). No MATLAB counterpart.
     """
 
     poll_method: PollMethod = "gps_2n"
@@ -95,6 +101,7 @@ class PatternSearchOptions:
     penalty_factor: float = 100.0
     constraint_margin: float = 1e-5
     restarts: int = 3
+    backend: Backend = "auto"
 
     def __post_init__(self) -> None:
         checks = {

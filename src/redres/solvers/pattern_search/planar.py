@@ -1,0 +1,109 @@
+"""Pattern search on planar step problems through the compiled kernel of
+:mod:`~redres.solvers.pattern_search.planar_kernel`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from redres.problem import StepProblem
+from redres.robots.base import FloatArray
+from redres.robots.planar import PlanarRobot
+from redres.solvers.pattern_search import planar_kernel as k
+from redres.solvers.pattern_search.alps import AlpsResult, drive_restarts
+from redres.solvers.pattern_search.options import PatternSearchOptions
+
+_NORM_CODES = {1: 1, 2: 2, "inf": 0}
+
+
+def kernel_applies(step: StepProblem, options: PatternSearchOptions) -> bool:
+    """Whether the kernel can solve this step (planar arm, no random poll order)."""
+    if options.backend == "numpy" or options.poll_order == "random":
+        return False
+    return isinstance(step.problem.robot, PlanarRobot)
+
+
+class _KernelBest:
+    """The kernel's best-feasible record ``[f, c_max, seen, x...]`` seen as a BestRecord."""
+
+    def __init__(self, n: int) -> None:
+        self.array = np.zeros(3 + n)
+        self.array[0] = np.inf
+
+    @property
+    def x(self) -> FloatArray | None:
+        return self.array[3:].copy() if self.array[2] > 0 else None
+
+    @property
+    def f(self) -> float:
+        return float(self.array[0])
+
+    @property
+    def c_max(self) -> float:
+        return float(self.array[1])
+
+
+def settings_arrays(options: PatternSearchOptions, n: int) -> tuple[FloatArray, np.ndarray]:
+    """Options as the kernel's float and integer settings arrays."""
+    settings_f = np.zeros(11)
+    settings_f[k.F_MESH0] = options.initial_mesh_size
+    settings_f[k.F_EXPAND] = options.mesh_expansion
+    settings_f[k.F_CONTRACT] = options.mesh_contraction
+    settings_f[k.F_MAX_MESH] = options.max_mesh_size
+    settings_f[k.F_MESH_TOL] = options.mesh_tolerance
+    settings_f[k.F_FUN_TOL] = options.function_tolerance
+    settings_f[k.F_STEP_TOL] = options.step_tolerance
+    settings_f[k.F_CON_TOL] = options.constraint_tolerance
+    settings_f[k.F_TIGHTEN] = options.constraint_tolerance + options.constraint_margin
+    settings_f[k.F_PENALTY0] = options.initial_penalty
+    settings_f[k.F_PENALTY_FACTOR] = options.penalty_factor
+    settings_i = np.zeros(7, dtype=np.int64)
+    settings_i[k.I_POLL_NP1] = options.poll_method == "gps_np1"
+    settings_i[k.I_SUCCESS_ORDER] = options.poll_order == "success"
+    settings_i[k.I_COMPLETE] = options.complete_poll
+    settings_i[k.I_VECTORIZED] = options.vectorized
+    settings_i[k.I_MAX_ITER] = options.iteration_budget(n)
+    settings_i[k.I_MAX_EVALS] = options.evaluation_budget(n)
+    return settings_f, settings_i
+
+
+def alps_minimize_planar(
+    step: StepProblem, options: PatternSearchOptions, rng: np.random.Generator
+) -> AlpsResult:
+    """:func:`~redres.solvers.pattern_search.alps.alps_minimize` for a planar step problem."""
+    problem = step.problem
+    robot = problem.robot
+    assert isinstance(robot, PlanarRobot)
+    data_f, data_i = k.pack_problem(
+        robot.link_lengths,
+        robot.base,
+        step.target,
+        problem.tolerance,
+        problem.min_distance,
+        step.q_prev,
+        problem.control_points,
+        problem.clearance_links,
+        problem.obstacle_centers,
+        problem.obstacle_radii,
+        _NORM_CODES[problem.norm],
+    )
+    n = robot.n_joints
+    settings_f, settings_i = settings_arrays(options, n)
+    best = _KernelBest(n)
+    totals = np.zeros(3, dtype=np.int64)
+    lower = np.ascontiguousarray(step.lower, dtype=float)
+    upper = np.ascontiguousarray(step.upper, dtype=float)
+
+    def run(x: FloatArray) -> AlpsResult:
+        reason = k.alps_run(
+            x, lower, upper, settings_f, settings_i, data_f, data_i, best.array, totals
+        )
+        c = k.constraint_buffer(data_i)
+        f = k.evaluate(x, data_f, data_i, c)
+        c_max = float(np.max(c[: k.constraint_count(data_i)]))
+        return AlpsResult(x, float(f), False, c_max, 0, 0, 0, k.REASONS[reason])
+
+    def restore(x: FloatArray) -> FloatArray:
+        k.restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best.array, totals)
+        return x
+
+    return drive_restarts(run, restore, best, step.q_prev, lower, upper, options, rng, totals)
