@@ -1,0 +1,301 @@
+"""``report.html``: one self-contained page per result folder or compare folder.
+
+The page holds the scenario (its TOML text), the summary table (and, for a compare folder, the
+comparison table of ``compare.json``), and the pictures of :mod:`redres.plots`, embedded as
+base64 data URIs. The CSS is inline and nothing is loaded from elsewhere, so the file reads the
+same offline, mailed or archived. Every text goes through :func:`html.escape`. No timestamp is
+written: the same folder gives the same page.
+
+Pictures need the ``plots`` extra; without it the page is written with the tables only and a
+note saying what to install.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from redres.errors import MissingExtraError, RedresError
+from redres.io.atomic import write_text_atomic
+
+CSS = """
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto;
+       max-width: 980px; padding: 0 1em; color: #222; line-height: 1.4; }
+h1 { font-size: 1.5em; } h2 { font-size: 1.2em; border-bottom: 1px solid #ccc; }
+table { border-collapse: collapse; margin: 0.5em 0 1em; font-size: 0.92em; }
+th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
+th { background: #f2f2f2; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
+pre { background: #f7f7f7; border: 1px solid #ddd; padding: 0.8em; overflow-x: auto;
+      font-size: 0.85em; }
+figure { margin: 1em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
+figcaption { font-size: 0.9em; color: #555; }
+.ok { color: #1a7f37; font-weight: bold; } .bad { color: #b2182b; font-weight: bold; }
+.note { background: #fff8e1; border: 1px solid #f0d58a; padding: 0.5em 0.8em; }
+"""
+
+CAPTIONS = {
+    "arm.png": "The arm at evenly spaced poses along the path; black: the initial "
+    "configuration, magenta: the pose with the smallest clearance; dashed rings: d0.",
+    "joints.png": "Joint angles and per-step joint motion |\u0394q| against the pose index.",
+    "clearance.png": "Smallest clearance per pose against d0; pose errors against the tolerance.",
+    "motion.gif": "The arm moving along the path.",
+    "compare.png": "Cumulative joint motion and smallest clearance per pose, one line per method.",
+}
+
+_SUMMARY_ROWS: tuple[tuple[str, str, str], ...] = (
+    # (key, label, format): "mm" and "deg" scale or keep the value, "" prints it as is.
+    ("scenario", "scenario", ""),
+    ("method", "method", ""),
+    ("status", "status", ""),
+    ("message", "message", ""),
+    ("solved_poses", "poses met in a row", ""),
+    ("poses", "poses of the path", ""),
+    ("total_displacement_l1", "\u03a3 |\u0394q| [rad]", "f4"),
+    ("total_displacement_l2", "\u03a3 \u2016\u0394q\u2016 [rad]", "f4"),
+    ("max_position_error_m", "max position error [mm]", "mm"),
+    ("max_orientation_error_deg", "max orientation error [deg]", "f4"),
+    ("min_clearance_m", "min clearance [mm]", "mm"),
+    ("max_step_box_ratio", "max |\u0394q_j| / \u0394\u03b8_j", "f4"),
+    ("function_evaluations", "function evaluations", "int"),
+    ("wall_time_s", "wall time [s]", "f2"),
+    ("verified", "verified independently", ""),
+    ("seed", "seed", ""),
+)
+
+
+def is_compare_folder(folder: str | os.PathLike[str]) -> bool:
+    """A compare folder: ``compare.json``/``compare.csv``, or method subfolders and no run."""
+    path = Path(folder)
+    if (path / "compare.json").is_file() or (path / "compare.csv").is_file():
+        return True
+    if (path / "trajectory.csv").is_file() or not path.is_dir():
+        return False
+    return any((child / "trajectory.csv").is_file() for child in path.iterdir())
+
+
+def write_report(folder: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> Path:
+    """(Re)draw the pictures of ``folder`` and write ``report.html`` (or ``out``).
+
+    Args:
+        folder: a result folder (``redres run --out``) or a compare folder.
+        out: where to write the page; default ``folder/report.html``.
+
+    Returns:
+        The path of the page.
+    """
+    path = Path(folder)
+    if not path.is_dir():
+        raise RedresError(f"{path}: no such folder")
+    target = Path(out) if out is not None else path / "report.html"
+    page = compare_page(path) if is_compare_folder(path) else run_page(path)
+    write_text_atomic(target, page)
+    return target
+
+
+def run_page(folder: Path) -> str:
+    """The page of one result folder."""
+    summary = _read_json(folder / "summary.json")
+    title = f"redres report: {summary.get('scenario', folder.name)} - {summary.get('method', '')}"
+    parts = [f"<h1>{_e(title)}</h1>", _verdict(summary), "<h2>Summary</h2>"]
+    parts.append(summary_table(summary))
+    parts.append("<h2>Pictures</h2>")
+    parts.extend(_run_pictures(folder, gif=True))
+    parts.append("<h2>Scenario</h2>")
+    parts.append(_scenario_text(folder))
+    parts.append(_details("Options and method information", summary, ("options", "info")))
+    return _document(title, parts)
+
+
+def compare_page(folder: Path) -> str:
+    """The page of a compare folder: comparison table, compare.png, one section per method."""
+    from redres.plots.compare_plot import method_folders
+
+    methods = method_folders(folder)
+    scenario_name = _read_json(methods[0] / "summary.json").get("scenario", folder.name)
+    title = f"redres comparison: {scenario_name}"
+    parts = [f"<h1>{_e(title)}</h1>", "<h2>Comparison</h2>", comparison_table(folder)]
+    parts.extend(_pictures(folder, [("compare.png", _draw_compare)]))
+    for method_dir in methods:
+        summary = _read_json(method_dir / "summary.json")
+        parts.append(f"<h2>{_e(method_dir.name)}</h2>")
+        parts.append(_verdict(summary))
+        parts.append(summary_table(summary))
+        parts.extend(_run_pictures(method_dir, gif=False))
+    parts.append("<h2>Scenario</h2>")
+    parts.append(_scenario_text(methods[0]))
+    return _document(title, parts)
+
+
+def summary_table(summary: dict[str, Any]) -> str:
+    """A two-column table of the figures of ``summary.json``."""
+    rows = []
+    for key, label, fmt in _SUMMARY_ROWS:
+        if key in summary:
+            rows.append((label, _format(summary[key], fmt)))
+    failures = summary.get("verification_failures") or []
+    if failures:
+        rows.append(("verification failures", "; ".join(str(f) for f in failures)))
+    body = "".join(f"<tr><th>{_e(label)}</th><td>{_e(value)}</td></tr>" for label, value in rows)
+    return f"<table>{body}</table>"
+
+
+def comparison_table(folder: Path) -> str:
+    """The rows of ``compare.json`` (or ``compare.csv``) as a table, columns as found."""
+    rows = _comparison_rows(folder)
+    if not rows:
+        return '<p class="note">No compare.json or compare.csv in this folder.</p>'
+    columns: list[str] = []
+    for row in rows:
+        columns.extend(k for k in row if k not in columns)
+    head = "".join(f"<th>{_e(c)}</th>" for c in columns)
+    body = []
+    for row in rows:
+        cells = []
+        for column in columns:
+            value = row.get(column, "")
+            klass = ' class="num"' if isinstance(value, int | float) else ""
+            cells.append(f"<td{klass}>{_e(_format(value, 'auto'))}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+
+
+def _comparison_rows(folder: Path) -> list[dict[str, Any]]:
+    """Rows of the comparison: a list of objects, or an object holding one, or a CSV."""
+    if (folder / "compare.json").is_file():
+        data = _read_json(folder / "compare.json")
+        return _rows_of(data)
+    if (folder / "compare.csv").is_file():
+        import csv
+
+        text = (folder / "compare.csv").read_text(encoding="utf-8")
+        return [dict(row) for row in csv.DictReader(text.splitlines())]
+    return []
+
+
+def _rows_of(data: Any) -> list[dict[str, Any]]:
+    if isinstance(data, list):
+        return [row if isinstance(row, dict) else {"value": row} for row in data]
+    if isinstance(data, dict):
+        for key in ("rows", "methods", "results"):
+            if isinstance(data.get(key), list):
+                return _rows_of(data[key])
+        if data and all(isinstance(v, dict) for v in data.values()):
+            return [{"method": k, **v} for k, v in data.items()]
+        return [data]
+    return []
+
+
+def _run_pictures(folder: Path, gif: bool) -> list[str]:
+    def draw(target: Path) -> list[Path]:
+        from redres.plots import write_plots
+
+        return write_plots(target, gif=gif)
+
+    names = ["arm.png", "joints.png", "clearance.png"] + (["motion.gif"] if gif else [])
+    return _pictures(folder, [(name, draw) for name in names])
+
+
+def _draw_compare(folder: Path) -> list[Path]:
+    from redres.plots import write_compare_plot
+
+    return [write_compare_plot(folder)]
+
+
+def _pictures(folder: Path, wanted: Iterable[tuple[str, Any]]) -> list[str]:
+    """Draw the pictures (each drawing function once) and embed them; a note if impossible."""
+    done: set[int] = set()
+    parts = []
+    for name, draw in wanted:
+        if id(draw) not in done:
+            done.add(id(draw))
+            try:
+                draw(folder)
+            except MissingExtraError as error:
+                return [f'<p class="note">No pictures: {_e(str(error))}</p>']
+        parts.append(_figure(folder / name, CAPTIONS.get(name, name)))
+    return parts
+
+
+def _figure(path: Path, caption: str) -> str:
+    mime = "image/gif" if path.suffix == ".gif" else "image/png"
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return (
+        f'<figure><img src="data:{mime};base64,{data}" alt="{_e(path.name)}">'
+        f"<figcaption>{_e(path.name)}: {_e(caption)}</figcaption></figure>"
+    )
+
+
+def _scenario_text(folder: Path) -> str:
+    toml = folder / "scenario.toml"
+    text = toml.read_text(encoding="utf-8") if toml.is_file() else "(no scenario.toml)"
+    return f"<pre>{_e(text)}</pre>"
+
+
+def _details(label: str, summary: dict[str, Any], keys: tuple[str, ...]) -> str:
+    extra = {k: summary[k] for k in keys if k in summary}
+    if not extra:
+        return ""
+    text = json.dumps(extra, indent=2, sort_keys=True, default=str)
+    return f"<details><summary>{_e(label)}</summary><pre>{_e(text)}</pre></details>"
+
+
+def _verdict(summary: dict[str, Any]) -> str:
+    if not summary:
+        return '<p class="note">No summary.json in this folder.</p>'
+    ok = bool(summary.get("verified")) and bool(summary.get("success"))
+    word = "every pose met and verified" if ok else f"not a success: {summary.get('status')}"
+    return f'<p class="{"ok" if ok else "bad"}">{_e(word)}</p>'
+
+
+def _format(value: Any, fmt: str) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if fmt == "mm" and isinstance(value, int | float):
+        return f"{value * 1e3:.4f}"
+    if fmt in ("f2", "f4") and isinstance(value, int | float):
+        return f"{value:.{fmt[1]}f}"
+    if fmt == "int" and isinstance(value, int):
+        return f"{value:,}"
+    if fmt == "auto" and isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, dict | list):
+        return json.dumps(value, default=str)
+    return str(value)
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        return {}
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as error:
+        raise RedresError(f"{path}: invalid JSON: {error}") from None
+    return data if isinstance(data, dict) else {"rows": data}
+
+
+def _e(text: str) -> str:
+    return html.escape(text, quote=True)
+
+
+def _document(title: str, parts: list[str]) -> str:
+    from redres import __version__
+
+    body = "\n".join(p for p in parts if p)
+    return (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        f"<title>{_e(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n{body}\n"
+        f'<p class="note">Written by redres {_e(__version__)} from the files of this '
+        "folder: the tables are those of summary.json (the independent verifier's figures), "
+        "the pictures are recomputed from trajectory.csv and scenario.toml.</p>\n"
+        "</body>\n</html>\n"
+    )

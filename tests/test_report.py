@@ -1,0 +1,156 @@
+"""report.html: one self-contained page, escaped text, and it loads in a headless browser."""
+
+from __future__ import annotations
+
+import base64
+import importlib.util
+import json
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from redres.cli import main
+from redres.report import is_compare_folder, write_report
+
+from .short_run import make_short_run
+
+CHROMIUM = Path("/usr/bin/chromium")
+HAS_MATPLOTLIB = importlib.util.find_spec("matplotlib") is not None
+needs_plots = pytest.mark.skipif(not HAS_MATPLOTLIB, reason="needs the plots extra (matplotlib)")
+DATA_URI = re.compile(r'<img src="data:(image/(?:png|gif));base64,([A-Za-z0-9+/=]+)" alt="([^"]+)"')
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    # A name with markup in it: the page must show it as text.
+    return make_short_run(tmp_path_factory.mktemp("report") / "run", steps=6, name="a<b>&c")
+
+
+@pytest.fixture(scope="module")
+def run_report(run_dir: Path) -> Path:
+    return write_report(run_dir)
+
+
+@needs_plots
+def test_run_report_embeds_the_pictures_and_loads_nothing(run_dir: Path, run_report: Path) -> None:
+    assert run_report == run_dir / "report.html"
+    page = run_report.read_text(encoding="utf-8")
+    images = DATA_URI.findall(page)
+    assert [alt for _, _, alt in images] == ["arm.png", "joints.png", "clearance.png", "motion.gif"]
+    for mime, data, alt in images:
+        assert base64.b64decode(data) == (run_dir / alt).read_bytes()
+        assert mime == ("image/gif" if alt.endswith(".gif") else "image/png")
+    # Nothing outside the file: no http(s), no src/href that is not a data URI, no @import.
+    assert not re.search(r"https?://", page)
+    assert not re.search(r'(?:src|href)="(?!data:)', page)
+    assert "@import" not in page and "url(" not in page
+
+
+@needs_plots
+def test_run_report_shows_summary_and_escaped_scenario(run_report: Path) -> None:
+    page = run_report.read_text(encoding="utf-8")
+    assert "a&lt;b&gt;&amp;c" in page and "a<b>" not in page
+    assert "\nname = &quot;a&lt;b&gt;&amp;c&quot;\n" in page  # the TOML text, escaped
+    assert "<pre># The case study of Secara" in page
+    assert "step_bounds_deg = [4, 7, 8, 4]" in page
+    assert "<th>poses met in a row</th><td>6</td>" in page
+    assert "<th>verified independently</th><td>yes</td>" in page
+    assert 'class="ok"' in page
+
+
+@needs_plots
+def test_report_is_deterministic(run_dir: Path, run_report: Path, tmp_path: Path) -> None:
+    again = write_report(run_dir, tmp_path / "again.html")
+    assert again.read_bytes() == run_report.read_bytes()
+
+
+@needs_plots
+def test_compare_report_has_the_table_and_each_method(run_dir: Path, tmp_path: Path) -> None:
+    compare = tmp_path / "cmp"
+    shutil.copytree(run_dir, compare / "pattern_search")
+    make_short_run(compare / "other", steps=4)
+    rows = [
+        {"method": "pattern_search", "total_displacement_l1": 0.4, "success": True},
+        {"method": "other", "total_displacement_l1": 0.3, "success": True},
+    ]
+    (compare / "compare.json").write_text(json.dumps(rows))
+    assert is_compare_folder(compare) and not is_compare_folder(compare / "other")
+    assert main(["report", str(compare)]) == 0
+    page = (compare / "report.html").read_text(encoding="utf-8")
+    assert "<th>method</th><th>total_displacement_l1</th><th>success</th>" in page
+    assert "<td>other</td>" in page
+    alts = [alt for _, _, alt in DATA_URI.findall(page)]
+    assert alts == ["compare.png"] + ["arm.png", "joints.png", "clearance.png"] * 2
+    assert "<h2>other</h2>" in page and "<h2>pattern_search</h2>" in page
+
+
+def test_report_without_matplotlib_has_tables_and_a_note(
+    run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    page = write_report(run_dir, tmp_path / "plain.html").read_text(encoding="utf-8")
+    assert "No pictures:" in page and "redres[plots]" in page
+    assert "<th>verified independently</th>" in page
+    assert not DATA_URI.search(page)
+
+
+def test_report_of_a_missing_folder_is_an_input_error(tmp_path: Path, capsys) -> None:
+    assert main(["report", str(tmp_path / "nope")]) == 2
+    assert "no such folder" in capsys.readouterr().err
+
+
+def chromium(*args: str) -> subprocess.CompletedProcess[str]:
+    profile = tempfile.mkdtemp(prefix="redres-chromium-")
+    try:
+        return subprocess.run(
+            [
+                str(CHROMIUM),
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                f"--user-data-dir={profile}",
+                *args,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=False,
+        )
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+@needs_plots
+@pytest.mark.skipif(
+    not CHROMIUM.exists(),
+    reason="no /usr/bin/chromium (apt-get install chromium) to open the report headless",
+)
+def test_report_opens_in_a_headless_browser(run_report: Path, tmp_path: Path) -> None:
+    from PIL import Image
+
+    dom = chromium("--dump-dom", run_report.as_uri())
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    assert "<h2>Pictures</h2>" in dom.stdout
+    assert len(re.findall(r'<img src="data:image/(?:png|gif);base64,', dom.stdout)) == 4
+    assert not re.search(r'(?:src|href)="https?://', dom.stdout)
+    shot = tmp_path / "report.png"
+    result = chromium(f"--screenshot={shot}", "--window-size=1200,2000", run_report.as_uri())
+    assert result.returncode == 0 and shot.is_file(), result.stderr[-2000:]
+    pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=int)
+    assert pixels.shape == (2000, 1200, 3)
+    # The page rendered, and so did the embedded arm picture: the pose colours (viridis) are
+    # saturated, which no text or table of the page is.
+    saturation = pixels.max(axis=-1) - pixels.min(axis=-1)
+    assert np.mean(np.any(pixels < 200, axis=-1)) > 0.02
+    assert np.count_nonzero(saturation > 100) > 5000
