@@ -96,6 +96,7 @@ def resolve(
 # last, once Method and register exist.
 METHOD_MODULES = [
     "redres.solvers.pattern_search.method",
+    "redres.solvers.pattern_search.reduced",
 ]
 
 for _module in METHOD_MODULES:

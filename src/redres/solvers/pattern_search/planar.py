@@ -66,14 +66,14 @@ def settings_arrays(options: PatternSearchOptions, n: int) -> tuple[FloatArray, 
     return settings_f, settings_i
 
 
-def alps_minimize_planar(
-    step: StepProblem, options: PatternSearchOptions, rng: np.random.Generator
-) -> AlpsResult:
-    """:func:`~redres.solvers.pattern_search.alps.alps_minimize` for a planar step problem."""
+def pack_step(
+    step: StepProblem, *, reduced: bool = False, branch: int = 1, use_box: bool = False
+) -> tuple[FloatArray, np.ndarray]:
+    """The kernel's data arrays for a planar step problem."""
     problem = step.problem
     robot = problem.robot
     assert isinstance(robot, PlanarRobot)
-    data_f, data_i = k.pack_problem(
+    return k.pack_problem(
         robot.link_lengths,
         robot.base,
         step.target,
@@ -85,13 +85,28 @@ def alps_minimize_planar(
         problem.obstacle_centers,
         problem.obstacle_radii,
         _NORM_CODES[problem.norm],
+        reduced=reduced,
+        branch=branch,
+        step_bounds=problem.step_bounds if use_box else None,
     )
-    n = robot.n_joints
-    settings_f, settings_i = settings_arrays(options, n)
-    best = _KernelBest(n)
+
+
+def kernel_minimize(
+    data_f: FloatArray,
+    data_i: np.ndarray,
+    x0: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    options: PatternSearchOptions,
+    rng: np.random.Generator,
+) -> AlpsResult:
+    """The augmented Lagrangian pattern search of the kernel from ``x0``, with restarts."""
+    dimension = x0.size
+    settings_f, settings_i = settings_arrays(options, dimension)
+    best = _KernelBest(dimension)
     totals = np.zeros(3, dtype=np.int64)
-    lower = np.ascontiguousarray(step.lower, dtype=float)
-    upper = np.ascontiguousarray(step.upper, dtype=float)
+    lower = np.ascontiguousarray(lower, dtype=float)
+    upper = np.ascontiguousarray(upper, dtype=float)
 
     def run(x: FloatArray) -> AlpsResult:
         reason = k.alps_run(
@@ -106,4 +121,12 @@ def alps_minimize_planar(
         k.restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best.array, totals)
         return x
 
-    return drive_restarts(run, restore, best, step.q_prev, lower, upper, options, rng, totals)
+    return drive_restarts(run, restore, best, x0, lower, upper, options, rng, totals)
+
+
+def alps_minimize_planar(
+    step: StepProblem, options: PatternSearchOptions, rng: np.random.Generator
+) -> AlpsResult:
+    """:func:`~redres.solvers.pattern_search.alps.alps_minimize` for a planar step problem."""
+    data_f, data_i = pack_step(step)
+    return kernel_minimize(data_f, data_i, step.q_prev, step.lower, step.upper, options, rng)

@@ -71,22 +71,85 @@ _jit: Callable[[Callable[..., Any]], Callable[..., Any]] = (
 )
 
 
+HEADER = 8
+"""Length of the integer header of ``data_i`` (see :func:`pack_problem`)."""
+
+
 @_jit
-def evaluate(q, data_f, data_i, c):
-    """Objective of one configuration; its constraints are written into ``c``."""
+def constraint_total(data_i):
+    """Number of constraints: task, clearance, and in reduced mode reach (and box) rows."""
+    m = 3 + (data_i[1] + data_i[2]) * data_i[3]
+    if data_i[5]:
+        m += 1 + (3 if data_i[7] else 0)
+    return m
+
+
+@_jit
+def _complete(x, data_f, data_i, q):
+    """Reduced mode: the configuration ``q`` from its first n - 3 joints ``x`` in closed form.
+
+    Returns the reach violation :math:`|\\cos\\theta| - 1` of the two-link subchain (<= 0 when
+    reachable; beyond it the elbow is clipped straight or folded). The completed joints are
+    shifted by multiples of 2π to their equivalents nearest the previous pose's joints.
+    """
+    n = data_i[0]
+    r = n - 3
+    t = n + 2
+    prev = t + 7
+    angle = 0.0
+    ex = data_f[n]
+    ey = data_f[n + 1]
+    for j in range(r):
+        q[j] = x[j]
+        angle += x[j]
+        ex += data_f[j] * math.cos(angle)
+        ey += data_f[j] * math.sin(angle)
+    phi = data_f[t + 2]
+    dx = data_f[t] - data_f[n - 1] * math.cos(phi) - ex
+    dy = data_f[t + 1] - data_f[n - 1] * math.sin(phi) - ey
+    a = data_f[r]
+    b = data_f[r + 1]
+    cos_theta = (dx * dx + dy * dy - a * a - b * b) / (2.0 * a * b)
+    reach = abs(cos_theta) - 1.0
+    cos_theta = min(1.0, max(-1.0, cos_theta))
+    theta = data_i[6] * math.acos(cos_theta)
+    beta = math.atan2(dy, dx) - math.atan2(b * math.sin(theta), a + b * math.cos(theta))
+    q[r] = beta - angle
+    q[r + 1] = theta
+    q[r + 2] = phi - beta - theta
+    for j in range(r, n):
+        d = q[j] - data_f[prev + j]
+        q[j] = data_f[prev + j] + d - _TWO_PI * math.floor((d + math.pi) / _TWO_PI)
+    return reach
+
+
+@_jit
+def evaluate(x, data_f, data_i, c):
+    """Objective of one point; its constraints are written into ``c``.
+
+    In full mode the point is the configuration; in reduced mode it holds the first n - 3
+    joints and the rest follow from :func:`_complete`.
+    """
     n = data_i[0]
     k = data_i[1]
     links = data_i[2]
     obstacles = data_i[3]
     norm = data_i[4]
     # data_f: lengths (n), base (2), target (3), tol (3), d0, q_prev (n), fractions (k),
-    #         centers (2 o), radii (o); data_i: n, k, L, o, norm, cp links (k), clear links (L)
-    base_x = data_f[n]
-    base_y = data_f[n + 1]
-    # Joint positions go to the scratch space at the end of ``c`` (see ``constraint_buffer``).
-    m = 3 + (k + links) * obstacles
+    #         centers (2 o), radii (o), step bounds (n)
+    m = constraint_total(data_i)
+    # Scratch space at the end of ``c`` (see ``constraint_buffer``): joint positions, then q.
     px = c[m : m + n + 1]
     py = c[m + n + 1 : m + 2 * n + 2]
+    q = c[m + 2 * n + 2 : m + 3 * n + 2]
+    reach = 0.0
+    if data_i[5]:
+        reach = _complete(x, data_f, data_i, q)
+    else:
+        for j in range(n):
+            q[j] = x[j]
+    base_x = data_f[n]
+    base_y = data_f[n + 1]
     px[0] = base_x
     py[0] = base_y
     angle = 0.0
@@ -107,7 +170,7 @@ def evaluate(q, data_f, data_i, c):
     rad0 = cen0 + 2 * obstacles
     row = 3
     for p in range(k):
-        link = data_i[5 + p]
+        link = data_i[HEADER + p]
         fr = data_f[frac0 + p]
         cx = px[link - 1] + fr * (px[link] - px[link - 1])
         cy = py[link - 1] + fr * (py[link] - py[link - 1])
@@ -117,7 +180,7 @@ def evaluate(q, data_f, data_i, c):
             c[row] = d0 - (math.sqrt(dx * dx + dy * dy) - data_f[rad0 + o])
             row += 1
     for s in range(links):
-        link = data_i[5 + k + s]
+        link = data_i[HEADER + k + s]
         ax = px[link - 1]
         ay = py[link - 1]
         abx = px[link] - ax
@@ -134,6 +197,14 @@ def evaluate(q, data_f, data_i, c):
             dy = ay + tt * aby - oy
             c[row] = d0 - (math.sqrt(dx * dx + dy * dy) - data_f[rad0 + o])
             row += 1
+    if data_i[5]:
+        c[row] = reach
+        row += 1
+        if data_i[7]:  # the per-step box on the completed joints becomes constraints
+            bounds0 = rad0 + obstacles
+            for j in range(n - 3, n):
+                c[row] = abs(q[j] - data_f[prev + j]) - data_f[bounds0 + j]
+                row += 1
     f = 0.0
     for j in range(n):
         step = abs(q[j] - data_f[prev + j])
@@ -170,7 +241,7 @@ def _barrier_slope(c, s):
 def _merit(q, data_f, data_i, lower, upper, lam, shifts, tighten, restoring, best, c):
     """Merit of one point; offers it to the best-feasible record ``best`` (f, cmax, x...)."""
     f = evaluate(q, data_f, data_i, c)
-    m = 3 + (data_i[1] + data_i[2]) * data_i[3]
+    m = constraint_total(data_i)
     c_max = -math.inf
     for j in range(m):
         c_max = max(c_max, c[j])
@@ -297,8 +368,8 @@ def _gps(
 @_jit
 def restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best, totals):
     """:func:`~redres.solvers.pattern_search.alps._restore_feasibility`, in place on x."""
-    m = 3 + (data_i[1] + data_i[2]) * data_i[3]
-    c = np.empty(m + 2 * data_i[0] + 2)
+    m = constraint_total(data_i)
+    c = np.empty(m + 3 * data_i[0] + 2)
     lam = np.zeros(m)
     tighten = settings_f[F_TIGHTEN]
     budget = settings_i[I_MAX_EVALS]
@@ -330,8 +401,8 @@ def restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best, total
 @_jit
 def alps_run(x, lower, upper, settings_f, settings_i, data_f, data_i, best, totals):
     """:func:`~redres.solvers.pattern_search.alps._alps_run`, in place on x; returns reason."""
-    m = 3 + (data_i[1] + data_i[2]) * data_i[3]
-    c = np.empty(m + 2 * data_i[0] + 2)
+    m = constraint_total(data_i)
+    c = np.empty(m + 3 * data_i[0] + 2)
     tighten = settings_f[F_TIGHTEN]
     lam = np.ones(m)
     shifts = np.empty(m)
@@ -406,13 +477,20 @@ def alps_run(x, lower, upper, settings_f, settings_i, data_f, data_i, best, tota
 
 
 def constraint_buffer(data_i: np.ndarray) -> FloatArray:
-    """An array for :func:`evaluate`: the constraints, then scratch space for joint positions."""
-    n, k, links, obstacles = (int(v) for v in data_i[:4])
-    return np.empty(3 + (k + links) * obstacles + 2 * n + 2)
+    """An array for :func:`evaluate`: the constraints, then scratch space (positions, q)."""
+    return np.empty(int(constraint_total(data_i)) + 3 * int(data_i[0]) + 2)
 
 
 def constraint_count(data_i: np.ndarray) -> int:
-    return 3 + (int(data_i[1]) + int(data_i[2])) * int(data_i[3])
+    return int(constraint_total(data_i))
+
+
+def configuration(x: FloatArray, data_f: FloatArray, data_i: np.ndarray) -> FloatArray:
+    """The configuration of a point (itself in full mode, completed in reduced mode)."""
+    c = constraint_buffer(data_i)
+    evaluate(x, data_f, data_i, c)
+    m, n = constraint_count(data_i), int(data_i[0])
+    return c[m + 2 * n + 2 : m + 3 * n + 2].copy()
 
 
 def pack_problem(
@@ -427,11 +505,22 @@ def pack_problem(
     centers: FloatArray,
     radii: FloatArray,
     norm: int,
+    *,
+    reduced: bool = False,
+    branch: int = 1,
+    step_bounds: FloatArray | None = None,
 ) -> tuple[FloatArray, np.ndarray]:
-    """The float and integer arrays the kernel reads the problem from (layout in ``_evaluate``)."""
+    """The float and integer arrays the kernel reads the problem from.
+
+    ``data_f``: lengths (n), base (2), target (3), tolerance (3), d0, q_prev (n), control-point
+    fractions (k), obstacle centres (2 o), radii (o), step bounds (n).
+    ``data_i``: n, k, L, o, norm code (1, 2, 0 for inf), reduced flag, elbow branch (±1),
+    box flag, control-point links (k), clearance links (L).
+    """
     n = lengths.size
     k = control_points.shape[0] if radii.size else 0
     links = len(clearance_links) if radii.size else 0
+    bounds = np.full(n, np.inf) if step_bounds is None else np.asarray(step_bounds, dtype=float)
     data_f = np.concatenate(
         [
             lengths,
@@ -443,10 +532,20 @@ def pack_problem(
             control_points[:k, 1],
             centers.reshape(-1),
             radii,
+            bounds,
         ]
     ).astype(float)
     data_i = np.array(
-        [n, k, links, radii.size, norm]
+        [
+            n,
+            k,
+            links,
+            radii.size,
+            norm,
+            int(reduced),
+            branch,
+            int(reduced and step_bounds is not None),
+        ]
         + [int(v) for v in control_points[:k, 0]]
         + [int(v) for v in clearance_links[:links]],
         dtype=np.int64,

@@ -1,0 +1,107 @@
+r"""Reduced direct search: pattern search over the redundant joints only (planar arms).
+
+A planar arm of n joints following a pose (x, y, φ) has r = n − 3 redundant degrees of
+freedom. Taking the first r joints as the variables, the last three follow in closed form (the
+wrist point, the two elbow branches of the remaining two-link subchain, and
+:math:`q_n = \varphi - \sum_{j<n} q_j`; see ``planar_kernel._complete``),
+so the task is met exactly and the search dimension drops from n to r (from 4 to 1 on
+``paper-circle``). Each pose is searched on both elbow branches from the previous pose's
+joints, with the same augmented Lagrangian pattern search as ``pattern_search``; the cheaper
+feasible branch wins. The constraints are the clearance, the reach of the subchain
+(:math:`|\cos\theta| \le 1`) and, when ``use_step_box`` is set, the per-step box on the three
+completed joints (the box on the first r joints is a bound).
+
+Like ``self_motion``, the per-step box is not imposed by default: with exact tracking it is
+what separates the sequential optimum without the box from the one with it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from redres.errors import UnsupportedRobotError
+from redres.methods import Method, RunSettings, register
+from redres.problem import Problem, StepProblem
+from redres.result import Result
+from redres.robots.planar import PlanarRobot
+from redres.solvers.pattern_search import planar_kernel as k
+from redres.solvers.pattern_search.options import PatternSearchOptions
+from redres.solvers.pattern_search.planar import kernel_minimize, pack_step
+from redres.strategy import StepOutcome, solve_sequential
+
+
+@dataclass(frozen=True)
+class ReducedPatternSearchOptions(PatternSearchOptions):
+    """:class:`PatternSearchOptions` plus ``use_step_box``.
+
+    Attributes:
+        use_step_box: impose the scenario's per-step box ``q_prev ± step_bounds`` (default
+            off, as for the other exact-tracking methods).
+    """
+
+    use_step_box: bool = False
+
+
+@dataclass
+class ReducedStepSolver:
+    """Solves a step over the first n − 3 joints, both elbow branches."""
+
+    options: ReducedPatternSearchOptions = field(default_factory=ReducedPatternSearchOptions)
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+
+    def solve_step(self, step: StepProblem) -> StepOutcome:
+        r = step.problem.n_joints - 3
+        lower, upper = step.lower[:r], step.upper[:r]
+        best_q, best_f, evaluations, iterations = step.q_prev, np.inf, 0, 0
+        messages = []
+        # The previous pose's elbow branch first: ties keep the arm on it.
+        current = 1 if step.q_prev[r + 1] >= 0 else -1
+        for branch in (current, -current):
+            data_f, data_i = pack_step(
+                step, reduced=True, branch=branch, use_box=self.options.use_step_box
+            )
+            result = kernel_minimize(
+                data_f, data_i, step.q_prev[:r].copy(), lower, upper, self.options, self.rng
+            )
+            evaluations += result.evaluations
+            iterations += result.iterations
+            if result.feasible and result.fx < best_f:
+                best_q, best_f = k.configuration(result.x, data_f, data_i), result.fx
+            elif not result.feasible:
+                messages.append(f"branch {branch:+d}: no feasible point ({result.reason})")
+        message = "" if np.isfinite(best_f) else "; ".join(messages)
+        return StepOutcome(best_q, evaluations, iterations, message)
+
+
+def run_reduced(
+    problem: Problem, options: ReducedPatternSearchOptions, settings: RunSettings
+) -> Result:
+    """Solve pose after pose with the reduced direct search."""
+    if not isinstance(problem.robot, PlanarRobot) or problem.n_joints < 4:
+        raise UnsupportedRobotError(
+            "reduced_pattern_search completes the last three joints in closed form: it needs "
+            f"a planar arm of at least 4 joints (got {type(problem.robot).__name__} with "
+            f"{problem.n_joints} joints)"
+        )
+    solver = ReducedStepSolver(options, np.random.default_rng(settings.seed))
+    return solve_sequential(
+        problem,
+        solver,
+        "reduced_pattern_search",
+        keep_going=settings.keep_going,
+        use_box=options.use_step_box,
+        on_step=settings.on_step,
+    )
+
+
+register(
+    Method(
+        "reduced_pattern_search",
+        ReducedPatternSearchOptions,
+        run_reduced,
+        "pattern search over the n-3 redundant joints, the rest in closed form (exact task)",
+        uses_step_box=False,
+    )
+)
