@@ -27,7 +27,7 @@ from redres.plots import (
     write_plots,
 )
 from redres.plots.backend import pixel_mapper, png_bytes, require_matplotlib
-from redres.plots.data import drawn_poses
+from redres.plots.data import drawn_poses, runs_of
 from redres.plots.motion import MAX_FRAMES, frame_poses, motion_gif_bytes
 
 from .short_run import make_short_run
@@ -220,6 +220,16 @@ def test_partial_and_unmet_trajectories_are_drawn(run_dir: Path, tmp_path: Path)
     labels = [t.get_text() for t in figure.axes[0].get_legend().get_texts()]
     assert "pose not met (1)" in labels
     assert "4/10 poses" in figure.axes[0].get_title()
+
+
+def test_tight_poses_are_the_poses_near_d0(run_dir: Path) -> None:
+    geo = load_geometry(run_dir)
+    assert geo.tight_poses().size == 0  # the first 10 poses stay > 29 mm from the surface
+    assert geo.clearance[1:].min() > 0.029
+    margin = float(geo.clearance[1:].max() - geo.d0) + 1e-9  # a margin that takes them all
+    assert list(geo.tight_poses(margin)) == list(range(1, 11))
+    assert runs_of(np.array([1, 2, 3, 7, 9, 10])) == [(1, 3), (7, 7), (9, 10)]
+    assert runs_of(np.array([], dtype=int)) == []
 
 
 def test_geometry_rejects_a_trajectory_of_the_wrong_width(run_dir: Path) -> None:

@@ -18,7 +18,7 @@ import numpy as np
 from redres.io.atomic import write_bytes_atomic
 from redres.plots import style
 from redres.plots.backend import new_figure, png_bytes
-from redres.plots.data import RunGeometry, drawn_poses
+from redres.plots.data import TIGHT_MARGIN_M, RunGeometry, drawn_poses
 from redres.plots.scene import draw_scene
 
 if TYPE_CHECKING:
@@ -64,9 +64,11 @@ def arm_figure(geo: RunGeometry) -> Figure:
     tight = geo.tightest_pose()
     if tight is not None:
         line = _draw_arm(ax, geo.joints[tight], style.TIGHT, linewidth=2.2, markersize=4, zorder=5)
-        handles.append(
-            (line, f"smallest clearance: pose {tight}, {geo.clearance[tight] * 1e3:.2f} mm")
-        )
+        near = geo.tight_poses().size
+        label = f"smallest clearance: pose {tight}, {geo.clearance[tight] * 1e3:.2f} mm"
+        if near > 1:
+            label += f"\n({near} poses within {TIGHT_MARGIN_M * 1e3:g} mm of d0)"
+        handles.append((line, label))
     line = _draw_arm(ax, geo.joints[0], style.INITIAL, linewidth=2.8, markersize=5.5, zorder=6)
     handles.append((line, "initial configuration (pose 0)"))
     unmet = np.flatnonzero(geo.unmet()) + 1

@@ -18,7 +18,7 @@ import numpy as np
 from redres.io.atomic import write_bytes_atomic
 from redres.plots import style
 from redres.plots.backend import new_figure, png_bytes
-from redres.plots.data import RunGeometry
+from redres.plots.data import TIGHT_MARGIN_M, RunGeometry, runs_of
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -93,6 +93,18 @@ def _clearance_panel(axis: Any, geo: RunGeometry, poses: np.ndarray) -> None:
         )
     if geo.d0 > 0:
         axis.axhline(geo.d0 * 1e3, color=style.TOLERANCE, ls="--", lw=1.2, label="d0")
+    near = geo.tight_poses()
+    for k, (first, last) in enumerate(runs_of(near)):
+        axis.axvspan(
+            first - 0.5,
+            last + 0.5,
+            color=style.RING,
+            alpha=0.18,
+            lw=0,
+            label=f"within {TIGHT_MARGIN_M * 1e3:g} mm of d0: {near.size} poses"
+            if k == 0
+            else None,
+        )
     axis.set_ylabel("clearance [mm]")
     low = [geo.d0 * 1e3]
     if finite.any():

@@ -16,11 +16,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from redres.errors import RedresError
 from redres.problem import Problem, build_problem
 from redres.robots.base import FloatArray
 from redres.scenario import Scenario
+
+TIGHT_MARGIN_M = 1e-3
+"""A pose is "tight" when its smallest clearance is within this of d0 [m]."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,12 @@ class RunGeometry:
         if self.n_solved == 0 or not np.isfinite(self.clearance[1:]).any():
             return None
         return int(np.argmin(self.clearance[1:])) + 1
+
+    def tight_poses(self, margin_m: float = TIGHT_MARGIN_M) -> NDArray[np.intp]:
+        """Pose indices (1..k) whose smallest clearance is within ``margin_m`` [m] of d0."""
+        if not self.scenario.obstacles:
+            return np.zeros(0, dtype=int)
+        return np.flatnonzero(self.clearance[1:] < self.d0 + margin_m) + 1
 
     def title(self) -> str:
         """``scenario - method: k/N poses, sum|dq| = ... rad``."""
@@ -178,3 +188,14 @@ def drawn_poses(n_solved: int, max_drawn: int = 24) -> list[int]:
     if indices[-1] != n_solved:
         indices.append(n_solved)
     return indices
+
+
+def runs_of(indices: NDArray[np.intp]) -> list[tuple[int, int]]:
+    """Contiguous runs ``(first, last)`` of sorted integer indices."""
+    runs: list[tuple[int, int]] = []
+    for i in (int(v) for v in indices):
+        if runs and i == runs[-1][1] + 1:
+            runs[-1] = (runs[-1][0], i)
+        else:
+            runs.append((i, i))
+    return runs
