@@ -111,17 +111,24 @@ def bench_rtb(scenario: Any, repeats: int) -> dict[str, Any] | None:
     except ImportError:
         return None
     links = [rtb.RevoluteDH(a=length) for length in scenario.robot.link_lengths]
-    robot = rtb.DHRobot(links)
-    poses = [SE3(x, y, 0) * SE3.Rz(phi) for x, y, phi in scenario.targets]
+    robot = rtb.DHRobot(links).ets()  # the ETS form runs the compiled solver
+    poses = [(SE3(x, y, 0) * SE3.Rz(phi)).A for x, y, phi in scenario.targets]
     mask = np.array([1, 1, 0, 0, 0, 1], dtype=float)
-    times = []
+    times, met = [], 0
     for _ in range(repeats):
         q = np.array(scenario.robot.initial_joints)
         start = time.perf_counter()
+        met = 0
         for pose in poses:
-            q = robot.ik_LM(pose, q0=q, mask=mask)[0]
+            solution = robot.ik_LM(pose, q0=q, mask=mask)
+            q = np.asarray(solution.q)
+            met += int(solution.success)
         times.append(time.perf_counter() - start)
-    return {"method": "rtb ik_LM (tracking only)", "wall_time_s": statistics.median(times)}
+    return {
+        "method": "rtb ik_LM (tracking only)",
+        "wall_time_s": statistics.median(times),
+        "tracked": f"{met}/{len(poses)}",
+    }
 
 
 def table(rows: list[dict[str, Any]]) -> str:
@@ -135,7 +142,8 @@ def table(rows: list[dict[str, Any]]) -> str:
             continue
         if "success" not in row:
             lines.append(
-                f"| {row['method']} | – | – | {row['wall_time_s'] * 1e3:.1f} | – | – | – |"
+                f"| {row['method']} | {row['tracked']} tracked | – | "
+                f"{row['wall_time_s'] * 1e3:.1f} | – | – | – |"
             )
             continue
         met = f"{row['poses_met']}/{row['poses']}" + ("" if row["verified"] else " (not verified)")
