@@ -13,29 +13,13 @@ import pytest
 
 import redres
 from redres.solvers.pattern_search import planar_kernel as kernel
+from redres.solvers.pattern_search.planar import pack_step
 
 from .helpers import paper_text
 
 
-def packed(problem: redres.Problem, step: redres.StepProblem, norm: int) -> tuple:
-    robot = problem.robot
-    return kernel.pack_problem(
-        robot.link_lengths,
-        robot.base,
-        step.target,
-        problem.tolerance,
-        problem.min_distance,
-        step.q_prev,
-        problem.control_points,
-        problem.clearance_links,
-        problem.obstacle_centers,
-        problem.obstacle_radii,
-        norm,
-    )
-
-
-@pytest.mark.parametrize("norm,code", [(1, 1), (2, 2), ("inf", 0)])
-def test_kernel_evaluates_the_problem_constraints(norm, code, rng) -> None:
+@pytest.mark.parametrize("norm", [1, 2, "inf"])
+def test_kernel_evaluates_the_problem_constraints(norm, rng) -> None:
     text = paper_text(steps=5).replace(
         "control_points = [[2, 0.5], [3, 0.5]]",
         "control_points = [[2, 0.5], [3, 0.25]]\nlinks = [1, 4]",
@@ -43,7 +27,7 @@ def test_kernel_evaluates_the_problem_constraints(norm, code, rng) -> None:
     text += "\n[[obstacles]]\ncenter = [0.1, 0.15]\nradius = 0.02\n"
     problem = dataclasses.replace(redres.build_problem(redres.parse_scenario(text)), norm=norm)
     step = problem.step(2, problem.initial_joints + 0.01)
-    data_f, data_i = packed(problem, step, code)
+    data_f, data_i = pack_step(step)
     buffer = kernel.constraint_buffer(data_i)
     m = kernel.constraint_count(data_i)
     assert m == 3 + (2 + 2) * 2
