@@ -95,6 +95,19 @@ class Problem:
         diff = pose - target
         return np.abs(np.concatenate([diff[..., :2], wrap_angle(diff[..., 2:])], axis=-1))
 
+    def task_errors(self, q: FloatArray, target: FloatArray) -> FloatArray:
+        """Position error [m] and orientation error [rad] ``(..., 2)``, as :meth:`task_tolerances`.
+
+        For a planar arm the position error is the larger per-axis error.
+        """
+        errors = self.pose_errors(q, target)
+        return np.stack([np.max(errors[..., :2], axis=-1), errors[..., 2]], axis=-1)
+
+    @property
+    def task_tolerances(self) -> tuple[float, float]:
+        """Tolerances of :meth:`task_errors`: position [m], orientation [rad]."""
+        return float(self.tolerance[0]), float(self.tolerance[2])
+
     def clearances(self, q: FloatArray) -> FloatArray:
         """Clearance of every control point and link from every obstacle, ``(..., c)`` [m]."""
         parts = []

@@ -21,6 +21,7 @@ from redres.methods import get_method, make_options, resolve
 from redres.problem import build_problem
 from redres.result import Result, Status
 from redres.scenario import Scenario
+from redres.spatial.scenario import SpatialScenario
 from redres.verify import Verification, verify_trajectory
 
 CHECKPOINT_INTERVAL_S = 1.0
@@ -45,6 +46,15 @@ def options_as_dict(options: Any) -> dict[str, Any]:
 
 def verify_result(scenario: Scenario, result: Result, check_box: bool = True) -> Verification:
     """Verify ``result`` against ``scenario``; a complete trajectory is expected on success."""
+    if isinstance(scenario, SpatialScenario):
+        from redres.spatial.verify import verify_spatial_trajectory
+
+        return verify_spatial_trajectory(
+            scenario,
+            result.trajectory,
+            check_box=check_box,
+            expect_complete=result.status is Status.SUCCESS,
+        )
     return verify_trajectory(
         scenario,
         result.trajectory,
@@ -73,6 +83,11 @@ def write_scenario_copy(out_dir: Path, scenario: Scenario) -> None:
     With it a result folder is self-contained: ``redres plot`` and ``redres report`` rebuild
     the scenario from the folder alone.
     """
+    if isinstance(scenario, SpatialScenario):
+        from redres.spatial.running import write_spatial_scenario_copy
+
+        write_spatial_scenario_copy(out_dir, scenario)
+        return
     write_text_atomic(out_dir / "scenario.toml", scenario.text)
     if scenario.poses_file is not None:
         for line in scenario.text.splitlines():
@@ -107,6 +122,11 @@ def run_scenario(
     """
     method = method or scenario.solver.method
     spec = get_method(method)
+    problem = None
+    if isinstance(scenario, SpatialScenario):  # refuse unsupported methods before any work
+        from redres.spatial.running import spatial_problem
+
+        problem = spatial_problem(scenario, method)
     opts_source = (
         options
         if options is not None
@@ -114,7 +134,8 @@ def run_scenario(
     )
     opts = make_options(method, opts_source)
     options_dict = options_as_dict(opts)
-    check_box = getattr(spec, "uses_step_box", True)
+    # A method that can impose the box on request (use_step_box) is checked against it then.
+    check_box = bool(getattr(opts, "use_step_box", spec.uses_step_box))
     last_write = [time.monotonic()]
 
     def make_run(result: Result) -> Run:
@@ -141,7 +162,7 @@ def run_scenario(
     if out_dir is not None:
         write_scenario_copy(Path(out_dir), scenario)
     result = resolve(
-        build_problem(scenario),
+        build_problem(scenario) if problem is None else problem,
         method,
         opts,
         seed=scenario.seed,

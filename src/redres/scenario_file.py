@@ -67,6 +67,11 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(source, "<toml>", f"invalid TOML: {error}") from None
     root = Table(source, "", data)
+    robot_data = data.get("robot")
+    if isinstance(robot_data, dict) and robot_data.get("kind") == "urdf":
+        from redres.spatial.scenario_file import parse_spatial_scenario  # needs yourdfpy
+
+        return parse_spatial_scenario(root, text, base_dir)
     root.reject_unknown(_TOP_KEYS)
     robot = _robot(root.table("robot"))
     targets = _path(root.table("path"), base_dir or Path.cwd())
@@ -97,7 +102,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
 
 def _robot(table: Table) -> RobotSpec:
     table.reject_unknown(("kind", "link_lengths", "base", "initial_joints", "joint_limits"))
-    table.string("kind", ("planar",), default="planar")
+    table.string("kind", ("planar", "urdf"), default="planar")
     lengths = table.numbers("link_lengths", min_length=3, above=0.0)
     base = table.numbers("base", [0.0, 0.0], length=2)
     initial = table.numbers("initial_joints", length=len(lengths))

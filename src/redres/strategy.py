@@ -117,7 +117,7 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     """Record of a pose: errors, clearance and whether every constraint holds strictly."""
     q = np.asarray(outcome.q, dtype=float)
     problem = step.problem
-    errors = problem.pose_errors(q, step.target)
+    errors = problem.task_errors(q, step.target)
     clearance = problem.clearances(q)
     min_clearance = float(np.min(clearance)) if clearance.size else float("inf")
     met = step.is_feasible(q)
@@ -127,8 +127,8 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     return StepRecord(
         pose=step.index,
         met=met,
-        position_error_m=float(np.max(errors[:2])),
-        orientation_error_rad=float(errors[2]),
+        position_error_m=float(errors[0]),
+        orientation_error_rad=float(errors[1]),
         min_clearance_m=min_clearance,
         step_l1=float(np.sum(np.abs(q - step.q_prev))),
         evaluations=outcome.evaluations,
@@ -139,21 +139,22 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
 
 
 def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearance: float) -> str:
-    """Plain-language reason a configuration misses its pose."""
+    """Plain-language reason a configuration misses its pose (``errors`` from ``task_errors``)."""
     problem = step.problem
+    position_tolerance, orientation_tolerance = problem.task_tolerances
     target = ", ".join(f"{v:.4f}" for v in step.target)
     reasons = []
     shortfall = problem.reach_shortfall(step.target)
     if shortfall > 0:
         reasons.append(f"out of reach by {shortfall:.4g} m")
-    if np.any(errors[:2] > problem.tolerance[:2]):
+    if errors[0] > position_tolerance:
         reasons.append(
-            f"best position error {np.max(errors[:2]):.4g} m > tolerance {problem.tolerance[0]:g} m"
+            f"best position error {errors[0]:.4g} m > tolerance {position_tolerance:g} m"
         )
-    if errors[2] > problem.tolerance[2]:
+    if errors[1] > orientation_tolerance:
         reasons.append(
-            f"best orientation error {np.degrees(errors[2]):.4g} deg > tolerance "
-            f"{np.degrees(problem.tolerance[2]):g} deg"
+            f"best orientation error {np.degrees(errors[1]):.4g} deg > tolerance "
+            f"{np.degrees(orientation_tolerance):g} deg"
         )
     if min_clearance < problem.min_distance:
         reasons.append(f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m")

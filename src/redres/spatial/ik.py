@@ -1,0 +1,112 @@
+r"""Batched damped-Newton inverse kinematics of a spatial chain, some joints held fixed.
+
+For every configuration of a batch, the free joints :math:`q_F` are updated by damped least
+squares (Levenberg-Marquardt; Wampler 1986, Nakamura & Hanafusa 1986)
+
+.. math::
+
+    \Delta q_F = J_F^\top (J_F J_F^\top + \lambda^2 I)^{-1} r, \qquad
+    r = (p_d - p,\; e_R),
+
+with :math:`J_F` the geometric Jacobian's columns of the free joints and :math:`e_R` the
+rotation vector from the tool to the target (with a free tool axis: the angle between the
+tool axes times the unit normal of both, and the angular rows projected off the tool axis).
+Free joints are clipped into their limits after every step. The joints not free (the
+redundant ones a sampler fixes) keep their values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from redres.robots.base import FloatArray
+from redres.spatial.chain import SerialChain
+from redres.spatial.rotations import axis_angle_between, rotation_angle, rotation_error_vector
+
+
+@dataclass(frozen=True)
+class IkResult:
+    """Solutions ``(B, n)``, their position [m] and orientation [rad] errors ``(B,)``, the
+    iterations spent and the number of forward-kinematics evaluations (per configuration)."""
+
+    q: FloatArray
+    position_error: FloatArray
+    orientation_error: FloatArray
+    iterations: int
+    evaluations: int
+
+
+def task_residuals(
+    chain: SerialChain,
+    q: FloatArray,
+    p_d: FloatArray,
+    r_d: FloatArray,
+    free_axis: bool,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Residuals ``(..., 6)``, Jacobians ``(..., 6, n)``, position and orientation errors."""
+    rot, pos = chain.tip_transform(q)
+    jac = chain.jacobian(q)
+    e_p = p_d - pos
+    if free_axis:
+        z, zd = rot[..., :, 2], r_d[..., :, 2]
+        normal = np.cross(z, zd)
+        norm = np.linalg.norm(normal, axis=-1, keepdims=True)
+        angle = axis_angle_between(z, zd)
+        e_r = np.where(norm > 1e-15, normal / np.where(norm > 1e-15, norm, 1.0), 0.0)
+        e_r = e_r * angle[..., None]
+        projector = np.eye(3) - z[..., :, None] * z[..., None, :]
+        jac = np.concatenate([jac[..., :3, :], projector @ jac[..., 3:, :]], axis=-2)
+    else:
+        e_r = rotation_error_vector(rot, r_d)
+        angle = rotation_angle(rot, r_d)
+    residual = np.concatenate([e_p, e_r], axis=-1)
+    return residual, jac, np.linalg.norm(e_p, axis=-1), angle
+
+
+def solve_ik(
+    chain: SerialChain,
+    q0: FloatArray,
+    p_d: FloatArray,
+    r_d: FloatArray,
+    free: FloatArray | None = None,
+    *,
+    free_axis: bool = False,
+    damping: float = 1e-4,
+    max_iterations: int = 30,
+    position_tolerance: float = 1e-10,
+    orientation_tolerance: float = 1e-10,
+) -> IkResult:
+    """Solve the pose ``(p_d, r_d)`` from starts ``q0`` ``(B, n)``, moving only ``free`` joints.
+
+    Args:
+        chain: the robot.
+        q0: start configurations ``(B, n)``.
+        p_d: target position ``(3,)`` [m].
+        r_d: target rotation ``(3, 3)``.
+        free: boolean mask ``(n,)`` of the joints the solver moves (default all).
+        free_axis: rotation about the tool z-axis is free.
+        damping: λ [m] of the damped least squares.
+        max_iterations: Newton steps at most.
+        position_tolerance, orientation_tolerance: stop once every configuration is within
+            both [m, rad].
+    """
+    q = np.array(q0, dtype=float, ndmin=2)
+    mask = np.ones(chain.n_joints, bool) if free is None else np.asarray(free, bool)
+    lo, hi = chain.limits[mask, 0], chain.limits[mask, 1]
+    eye = np.eye(6)
+    evaluations = 0
+    iterations = 0
+    for iterations in range(max_iterations + 1):  # noqa: B007
+        residual, jac, e_pos, e_rot = task_residuals(chain, q, p_d, r_d, free_axis)
+        evaluations += 1
+        done = (e_pos <= position_tolerance) & (e_rot <= orientation_tolerance)
+        if np.all(done) or iterations == max_iterations:
+            break
+        jf = jac[..., mask]
+        lhs = jf @ np.swapaxes(jf, -1, -2) + damping**2 * eye
+        step = (np.swapaxes(jf, -1, -2) @ np.linalg.solve(lhs, residual[..., None]))[..., 0]
+        step = np.where(done[:, None], 0.0, step)
+        q[:, mask] = np.clip(q[:, mask] + step, lo, hi)
+    return IkResult(q, e_pos, e_rot, iterations, evaluations)

@@ -1,0 +1,296 @@
+r"""The per-pose problem for a spatial arm: pose distance, orientation angle and capsule clearance.
+
+At pose i, with target position :math:`p_d` and rotation :math:`R_d`, from :math:`q_{i-1}`:
+
+.. math::
+
+    \min_q \|q - q_{i-1}\|_p \quad\text{s.t.}\quad
+    \|p(q) - p_d\| \le \varepsilon_p,\;
+    \theta(q) \le \varepsilon_\theta,\;
+    d_{co}(q) \ge d_0 \;\forall\,\text{capsule } c,\ \text{obstacle } o,\;
+    q_{lo} \le q \le q_{hi},\; |q - q_{i-1}| \le \Delta\theta,
+
+with :math:`\theta = \angle(R^T R_d)` the rotation angle between tool and target, or, with a
+free tool axis, :math:`\theta = \angle(R e_z, R_d e_z)`; :math:`d_{co}` is the signed distance
+of the robot capsule c from obstacle o (:mod:`redres.spatial.distances`). As for planar arms
+the constraints are :math:`c(q) \le 0` in their natural units: ``[pos - eps_p, theta - eps_theta,
+d0 - d_co...]``.
+
+:class:`SpatialProblem` extends :class:`~redres.problem.Problem`, so the sequential strategy,
+its step problems and every method that only uses ``objective``/``constraints``/bounds (pattern
+search) work unchanged. For Jacobian-based methods it adds :meth:`SpatialProblem.task_residual`
+(a 6-vector) with :meth:`SpatialProblem.task_jacobian`, and
+:meth:`SpatialProblem.clearance_jacobian`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from redres.problem import Problem
+from redres.robots.base import FloatArray
+from redres.spatial.chain import SerialChain
+from redres.spatial.obstacles import (
+    BoxObstacle,
+    CapsuleObstacle,
+    Obstacle,
+    SphereObstacle,
+    capsule_clearances,
+)
+from redres.spatial.rotations import (
+    axis_angle_between,
+    quaternion_to_matrix,
+    rotation_angle,
+    rotation_error_vector,
+)
+from redres.spatial.scenario import SpatialScenario
+from redres.spatial.urdf import load_chain
+
+
+@dataclass(frozen=True, eq=False)
+class SpatialProblem(Problem):
+    """A whole-path problem for a :class:`~redres.spatial.chain.SerialChain`.
+
+    The base fields keep their meaning, except: ``targets`` are ``(N, 7)`` rows
+    ``(x, y, z, qw, qx, qy, qz)``; ``tolerance`` holds per-component bounds ``(6,)`` on
+    :meth:`task_residual` whose box lies inside the true tolerance balls
+    (:math:`\\varepsilon/\\sqrt 3` per component), for methods that bound each component;
+    ``control_points``, ``clearance_links`` and the planar obstacle arrays are empty (every
+    clearance is a capsule here).
+
+    Attributes:
+        chain: the robot (also ``robot``).
+        obstacles: 3-D obstacles.
+        position_tolerance: :math:`\\varepsilon_p` [m].
+        orientation_tolerance: :math:`\\varepsilon_\\theta` [rad].
+        free_axis: rotation about the tool z-axis is free.
+        capsule_links: frame of each robot capsule ``(k,)``.
+        capsule_starts, capsule_ends: capsule ends in their frames ``(k, 3)`` [m].
+        capsule_radii: ``(k,)`` [m].
+    """
+
+    chain: SerialChain | None = None
+    obstacles: tuple[Obstacle, ...] = ()
+    position_tolerance: float = 0.0
+    orientation_tolerance: float = 0.0
+    free_axis: bool = False
+    capsule_links: FloatArray | None = None
+    capsule_starts: FloatArray | None = None
+    capsule_ends: FloatArray | None = None
+    capsule_radii: FloatArray | None = None
+
+    def __post_init__(self) -> None:
+        rotations = quaternion_to_matrix(np.asarray(self.targets)[:, 3:])
+        object.__setattr__(self, "_target_rotations", rotations)
+
+    @property
+    def spatial_chain(self) -> SerialChain:
+        assert self.chain is not None  # set by build_spatial_problem
+        return self.chain
+
+    @property
+    def has_clearance(self) -> bool:
+        return bool(self.obstacles) and self._capsules()[0].size > 0
+
+    def _capsules(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        empty = np.zeros((0, 3))
+        links = self.capsule_links if self.capsule_links is not None else np.zeros(0, int)
+        starts = self.capsule_starts if self.capsule_starts is not None else empty
+        ends = self.capsule_ends if self.capsule_ends is not None else empty
+        radii = self.capsule_radii if self.capsule_radii is not None else np.zeros(0)
+        return links, starts, ends, radii
+
+    def _target_rotation(self, target: FloatArray) -> FloatArray:
+        return quaternion_to_matrix(np.asarray(target)[..., 3:])
+
+    # -- errors -----------------------------------------------------------------------------
+    def task_errors(self, q: FloatArray, target: FloatArray) -> FloatArray:
+        """Position distance [m] and orientation angle [rad] ``(..., 2)`` (module docstring)."""
+        rot, pos = self.spatial_chain.tip_transform(q)
+        target = np.asarray(target, dtype=float)
+        position = np.linalg.norm(pos - target[..., :3], axis=-1)
+        desired = self._target_rotation(target)
+        if self.free_axis:
+            angle = axis_angle_between(rot[..., :, 2], desired[..., :, 2])
+        else:
+            angle = rotation_angle(rot, desired)
+        return np.stack([position, angle], axis=-1)
+
+    def pose_errors(self, q: FloatArray, target: FloatArray) -> FloatArray:
+        """Same as :meth:`task_errors` (the planar per-axis form has no spatial meaning)."""
+        return self.task_errors(q, target)
+
+    @property
+    def task_tolerances(self) -> tuple[float, float]:
+        return self.position_tolerance, self.orientation_tolerance
+
+    def reach_shortfall(self, target: FloatArray) -> float:
+        """Unknown for a general chain: 0."""
+        return 0.0
+
+    # -- clearance --------------------------------------------------------------------------
+    def capsule_segments(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """World ends ``(..., k, 3)`` [m] of the robot capsules at q."""
+        links, starts, ends, _ = self._capsules()
+        chain = self.spatial_chain
+        both = chain.link_points(q, np.concatenate([links, links]), np.vstack([starts, ends]))
+        k = links.size
+        return both[..., :k, :], both[..., k:, :]
+
+    def clearances(self, q: FloatArray) -> FloatArray:
+        """Signed clearance of every capsule from every obstacle, capsule-major ``(..., k*o)``."""
+        _, _, _, radii = self._capsules()
+        if not self.obstacles or radii.size == 0:
+            return np.zeros(np.shape(q)[:-1] + (0,))
+        a, b = self.capsule_segments(q)
+        values = capsule_clearances(a, b, radii, self.obstacles)
+        return values.reshape(values.shape[:-2] + (-1,))
+
+    def constraints(self, q: FloatArray, target: FloatArray) -> FloatArray:
+        """Constraints ``c(q) <= 0`` ``(..., 2 + k*o)``: task errors minus tolerances, d0 - d."""
+        tol = np.array(self.task_tolerances)
+        task = self.task_errors(q, target) - tol
+        return np.concatenate([task, self.min_distance - self.clearances(q)], axis=-1)
+
+    # -- first-order model for Jacobian methods ---------------------------------------------
+    def task_residual(self, q: FloatArray, target: FloatArray) -> FloatArray:
+        r"""Signed error ``(6,)`` of one configuration: :math:`(p_d - p, e_R)` [m, rad].
+
+        :math:`e_R` is the rotation vector taking the tool to the target orientation
+        (:func:`~redres.spatial.rotations.rotation_error_vector`); with a free axis it is
+        :math:`\theta\,\widehat{z \times z_d}`, which has no component along the tool axis.
+        To first order :math:`\dot r = -J_{task}\dot q` is reversed: moving by
+        :math:`J^+ r` reduces r.
+        """
+        rot, pos = self.spatial_chain.tip_transform(q)
+        target = np.asarray(target, dtype=float)
+        desired = self._target_rotation(target)
+        if self.free_axis:
+            z, zd = rot[:, 2], desired[:, 2]
+            axis = np.cross(z, zd)
+            norm = np.linalg.norm(axis)
+            angle = float(axis_angle_between(z, zd))
+            e_rot = axis / norm * angle if norm > 1e-15 else np.zeros(3)
+        else:
+            e_rot = rotation_error_vector(rot, desired)
+        return np.concatenate([target[:3] - pos, e_rot])
+
+    def task_jacobian(self, q: FloatArray) -> FloatArray:
+        """Jacobian ``(6, n)`` paired with :meth:`task_residual`: the geometric one, with the
+        angular rows projected off the tool axis when that axis is free."""
+        chain = self.spatial_chain
+        jac = chain.jacobian(q)
+        if not self.free_axis:
+            return jac
+        z = chain.tip_transform(q)[0][:, 2]
+        projector = np.eye(3) - np.outer(z, z)
+        return np.vstack([jac[:3], projector @ jac[3:]])
+
+    def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        r"""Clearances ``(c,)`` [m] and their Jacobian ``(c, n)`` [m/rad] at one configuration.
+
+        For capsule c and obstacle o the gradient is :math:`\hat u^\top J(x_c)` with
+        :math:`x_c` the capsule-axis point closest to the obstacle and :math:`\hat u` the unit
+        direction from the obstacle's closest point to it (envelope theorem). The closest pair
+        is found from a fine sampling of the axis against the obstacle's nearest point, which
+        is exact for spheres and accurate to the sampling step for capsules and boxes.
+        """
+        q = np.asarray(q, dtype=float)
+        links, starts, ends, radii = self._capsules()
+        values = self.clearances(q)
+        n = self.n_joints
+        if values.size == 0:
+            return values, np.zeros((0, n))
+        grid = np.linspace(0.0, 1.0, 65)
+        rows = []
+        a, b = self.capsule_segments(q)
+        for c in range(links.size):
+            samples = a[c] + grid[:, None] * (b[c] - a[c])
+            for obstacle in self.obstacles:
+                near = _nearest_points(obstacle, samples)
+                gap = np.linalg.norm(samples - near, axis=1)
+                k = int(np.argmin(gap))
+                direction = samples[k] - near[k]
+                norm = np.linalg.norm(direction)
+                unit = direction / norm if norm > 0 else np.zeros(3)
+                local = starts[c] + grid[k] * (ends[c] - starts[c])
+                jac = self.spatial_chain.link_point_jacobian(q, links[c : c + 1], local[None])[0]
+                rows.append(unit @ jac)
+        return values, np.array(rows)
+
+
+def _nearest_points(obstacle: Obstacle, x: FloatArray) -> FloatArray:
+    """Nearest points ``(k, 3)`` of an obstacle's core (centre, axis or box) to points x."""
+    if isinstance(obstacle, SphereObstacle):
+        return np.broadcast_to(np.array(obstacle.center), x.shape)
+    if isinstance(obstacle, CapsuleObstacle):
+        s, e = np.array(obstacle.start), np.array(obstacle.end)
+        d = e - s
+        t = np.clip((x - s) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+        return s + t[:, None] * d
+    assert isinstance(obstacle, BoxObstacle)
+    rot, center = obstacle.rotation, np.array(obstacle.center)
+    local = (x - center) @ rot
+    half = 0.5 * np.array(obstacle.size)
+    return center + np.clip(local, -half, half) @ rot.T
+
+
+def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
+    """The problem of a spatial scenario: the chain loaded from its URDF, capsules assembled.
+
+    Robot capsules, in this order: one per link with a radius in ``link_radii`` (its default
+    segment), the explicit ``capsules``, then every control point as a capsule of zero length
+    and radius.
+    """
+    spec = scenario.robot
+    chain = load_chain(spec.urdf_path, spec.base_link, spec.tip_link)
+    starts, ends = chain.link_segments()
+    clearance = scenario.clearance
+    links: list[int] = []
+    a: list[FloatArray] = []
+    b: list[FloatArray] = []
+    radii: list[float] = []
+    for k, radius in enumerate(clearance.link_radii):
+        links.append(k + 1)
+        a.append(starts[k])
+        b.append(ends[k])
+        radii.append(radius)
+    for capsule in clearance.capsules:
+        links.append(capsule.link)
+        a.append(np.array(capsule.start))
+        b.append(np.array(capsule.end))
+        radii.append(capsule.radius)
+    for link, fraction in clearance.control_points:
+        point = starts[link - 1] + fraction * (ends[link - 1] - starts[link - 1])
+        links.append(link)
+        a.append(point)
+        b.append(point)
+        radii.append(0.0)
+    eps_p = scenario.tolerance.position
+    eps_r = scenario.tolerance.orientation
+    step_bounds = scenario.solver.step_bounds
+    return SpatialProblem(
+        robot=chain,
+        targets=np.asarray(scenario.targets, dtype=float),
+        initial_joints=scenario.initial_joints(),
+        tolerance=np.array([eps_p] * 3 + [eps_r] * 3) / np.sqrt(3.0),
+        min_distance=clearance.min_distance,
+        control_points=np.zeros((0, 2)),
+        clearance_links=(),
+        obstacle_centers=np.zeros((0, 3)),
+        obstacle_radii=np.zeros(0),
+        norm=scenario.solver.norm,
+        step_bounds=None if step_bounds is None else np.array(step_bounds),
+        name=scenario.name,
+        chain=chain,
+        obstacles=scenario.obstacles,
+        position_tolerance=eps_p,
+        orientation_tolerance=eps_r,
+        free_axis=scenario.tolerance.free_axis,
+        capsule_links=np.array(links, dtype=int),
+        capsule_starts=np.array(a).reshape(-1, 3),
+        capsule_ends=np.array(b).reshape(-1, 3),
+        capsule_radii=np.array(radii, dtype=float),
+    )

@@ -1,0 +1,280 @@
+"""Independent verification of a spatial trajectory against its scenario.
+
+Shares nothing with the solver side: forward kinematics are yourdfpy's own (``update_cfg`` and
+``get_transform`` on the URDF's scene graph), the chain is found by walking the URDF's joints
+here, and the distances are written out plainly with :mod:`math` (capsule–box by a golden-
+section search on the convex distance along the segment). Only the
+:class:`~redres.verify.Verification` record is shared with the planar verifier.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from redres.errors import MissingExtraError
+from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
+from redres.spatial.scenario import SpatialScenario
+from redres.verify import SLACK, Verification
+
+Vec = tuple[float, float, float]
+
+
+def _sub(a: Vec, b: Vec) -> Vec:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _dot(a: Vec, b: Vec) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _norm(a: Vec) -> float:
+    return math.sqrt(_dot(a, a))
+
+
+def _lerp(a: Vec, b: Vec, t: float) -> Vec:
+    return (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]))
+
+
+def _point_segment(p: Vec, a: Vec, b: Vec) -> float:
+    ab = _sub(b, a)
+    length2 = _dot(ab, ab)
+    t = 0.0 if length2 == 0.0 else min(1.0, max(0.0, _dot(_sub(p, a), ab) / length2))
+    return _norm(_sub(p, _lerp(a, b, t)))
+
+
+def _segment_segment(a: Vec, b: Vec, c: Vec, d: Vec) -> float:
+    """Minimum over the square: the interior stationary point if inside, else the 4 edges."""
+    best = min(
+        _point_segment(a, c, d),
+        _point_segment(b, c, d),
+        _point_segment(c, a, b),
+        _point_segment(d, a, b),
+    )
+    u, v, w = _sub(b, a), _sub(d, c), _sub(a, c)
+    uu, uv, vv, uw, vw = _dot(u, u), _dot(u, v), _dot(v, v), _dot(u, w), _dot(v, w)
+    det = uu * vv - uv * uv
+    if det > 1e-18 * max(uu * vv, 1e-300):
+        s = (uv * vw - vv * uw) / det
+        t = (uu * vw - uv * uw) / det
+        if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
+            best = min(best, _norm(_sub(_lerp(a, b, s), _lerp(c, d, t))))
+    return best
+
+
+def _box_signed(x: Vec, half: Vec) -> float:
+    excess = [abs(x[k]) - half[k] for k in range(3)]
+    outside = math.sqrt(sum(max(e, 0.0) ** 2 for e in excess))
+    return outside + min(max(excess), 0.0)
+
+
+def _segment_box(a: Vec, b: Vec, center: Vec, rotation: np.ndarray, half: Vec) -> float:
+    """Golden-section search of the convex signed box distance along the segment."""
+
+    def local(p: Vec) -> Vec:
+        r = _sub(p, center)
+        return (
+            rotation[0, 0] * r[0] + rotation[1, 0] * r[1] + rotation[2, 0] * r[2],
+            rotation[0, 1] * r[0] + rotation[1, 1] * r[1] + rotation[2, 1] * r[2],
+            rotation[0, 2] * r[0] + rotation[1, 2] * r[1] + rotation[2, 2] * r[2],
+        )
+
+    la, lb = local(a), local(b)
+
+    def g(t: float) -> float:
+        return _box_signed(_lerp(la, lb, t), half)
+
+    lo, hi = 0.0, 1.0
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    x1, x2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+    f1, f2 = g(x1), g(x2)
+    for _ in range(80):
+        if f1 <= f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - ratio * (hi - lo)
+            f1 = g(x1)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + ratio * (hi - lo)
+            f2 = g(x2)
+    return min(g(0.0), g(1.0), f1, f2)
+
+
+def _distance(a: Vec, b: Vec, radius: float, obstacle: Obstacle) -> float:
+    if isinstance(obstacle, SphereObstacle):
+        return _point_segment(obstacle.center, a, b) - radius - obstacle.radius
+    if isinstance(obstacle, CapsuleObstacle):
+        return _segment_segment(a, b, obstacle.start, obstacle.end) - radius - obstacle.radius
+    assert isinstance(obstacle, BoxObstacle)
+    w, x, y, z = obstacle.orientation
+    s = 1.0 / (w * w + x * x + y * y + z * z)
+    rotation = np.array(
+        [
+            [1 - 2 * s * (y * y + z * z), 2 * s * (x * y - w * z), 2 * s * (x * z + w * y)],
+            [2 * s * (x * y + w * z), 1 - 2 * s * (x * x + z * z), 2 * s * (y * z - w * x)],
+            [2 * s * (x * z - w * y), 2 * s * (y * z + w * x), 1 - 2 * s * (x * x + y * y)],
+        ]
+    )
+    half = (obstacle.size[0] / 2, obstacle.size[1] / 2, obstacle.size[2] / 2)
+    return _segment_box(a, b, obstacle.center, rotation, half) - radius
+
+
+def _target_rotation(quat: np.ndarray) -> np.ndarray:
+    w, x, y, z = (float(v) for v in quat / np.linalg.norm(quat))
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _angle(r: np.ndarray, rd: np.ndarray, free_axis: bool) -> float:
+    if free_axis:
+        u, v = r[:, 2], rd[:, 2]
+        return math.atan2(float(np.linalg.norm(np.cross(u, v))), float(u @ v))
+    rel = r.T @ rd
+    sin = 0.5 * math.sqrt(
+        (rel[2, 1] - rel[1, 2]) ** 2 + (rel[0, 2] - rel[2, 0]) ** 2 + (rel[1, 0] - rel[0, 1]) ** 2
+    )
+    return math.atan2(sin, 0.5 * (float(np.trace(rel)) - 1.0))
+
+
+def _chain(model: Any, base: str, tip: str) -> list[Any]:
+    by_child = {joint.child: joint for joint in model.robot.joints}
+    joints, link = [], tip
+    while link != base:
+        joints.append(by_child[link])
+        link = by_child[link].parent
+    return joints[::-1]
+
+
+def _fail(message: str) -> Verification:
+    return Verification(False, 0, math.inf, math.inf, -math.inf, math.inf, (message,))
+
+
+def verify_spatial_trajectory(
+    scenario: SpatialScenario,
+    trajectory: np.ndarray,
+    *,
+    check_box: bool = True,
+    expect_complete: bool = True,
+) -> Verification:
+    """Check a trajectory ``(k + 1, n)`` (row 0 the initial joints) against ``scenario``.
+
+    Pose errors are the position distance [m] and the orientation angle [rad] (between tool
+    axes with a free axis); clearance is the signed distance of every link capsule, extra
+    capsule and control point from every obstacle [m]; joint limits are the URDF's.
+    """
+    try:
+        import yourdfpy
+    except ImportError:
+        raise MissingExtraError("yourdfpy", "urdf", "verifying URDF robots") from None
+    spec = scenario.robot
+    model = yourdfpy.URDF.load(spec.urdf_path, build_scene_graph=True, load_meshes=False)
+    moving = [j for j in _chain(model, spec.base_link, spec.tip_link) if j.type != "fixed"]
+    n = len(moving)
+    traj = np.asarray(trajectory, dtype=float)
+    if traj.ndim != 2 or traj.shape[1] != n or traj.shape[0] < 1:
+        return _fail(f"trajectory shape {traj.shape} does not fit {n} joints")
+    failures: list[str] = []
+    if not np.all(np.isfinite(traj)):
+        failures.append("trajectory has non-finite values")
+    if np.max(np.abs(traj[0] - np.asarray(spec.initial_joints))) > SLACK:
+        failures.append("row 0 is not the initial joints")
+    poses = traj.shape[0] - 1
+    if poses > scenario.n_poses:
+        failures.append(f"{poses} poses but the path has {scenario.n_poses}")
+    elif expect_complete and poses < scenario.n_poses:
+        failures.append(f"only {poses} of {scenario.n_poses} poses")
+    eps_pos, eps_rot = scenario.tolerance.position, scenario.tolerance.orientation
+    free_axis = scenario.tolerance.free_axis
+    clearance_spec = scenario.clearance
+    d0 = clearance_spec.min_distance
+    max_pos = max_rot = 0.0
+    min_clear = math.inf
+    per_pose: list[float] = []
+
+    def frame(link: str) -> np.ndarray:
+        return np.asarray(model.get_transform(link, spec.base_link), dtype=float)
+
+    def world(transform: np.ndarray, point: Vec) -> Vec:
+        p = transform[:3, :3] @ np.asarray(point) + transform[:3, 3]
+        return (float(p[0]), float(p[1]), float(p[2]))
+
+    for i in range(1, min(poses, scenario.n_poses) + 1):
+        q = [float(v) for v in traj[i]]
+        model.update_cfg({joint.name: value for joint, value in zip(moving, q, strict=True)})
+        tip = frame(spec.tip_link)
+        target = scenario.targets[i - 1]
+        e_pos = float(np.linalg.norm(tip[:3, 3] - target[:3]))
+        e_rot = _angle(tip[:3, :3], _target_rotation(target[3:]), free_axis)
+        max_pos, max_rot = max(max_pos, e_pos), max(max_rot, e_rot)
+        if e_pos > eps_pos + SLACK:
+            failures.append(f"pose {i}: position error {e_pos:.3g} m > {eps_pos:g} m")
+        if e_rot > eps_rot + SLACK:
+            failures.append(
+                f"pose {i}: orientation error {math.degrees(e_rot):.3g} deg > "
+                f"{math.degrees(eps_rot):g} deg"
+            )
+        segments: list[tuple[Vec, Vec, float]] = []
+        link_frames = [frame(spec.base_link)] + [frame(joint.child) for joint in moving]
+        for k in range(n):
+            start = world(link_frames[k + 1], (0.0, 0.0, 0.0))
+            if k + 1 < n:
+                following = moving[k + 1]
+                end = world(frame(following.parent), tuple(following.origin[:3, 3]))
+            else:
+                end = world(tip, (0.0, 0.0, 0.0))
+            if clearance_spec.link_radii:
+                segments.append((start, end, clearance_spec.link_radii[k]))
+            for link, fraction in clearance_spec.control_points:
+                if link == k + 1:
+                    point = _lerp(start, end, fraction)
+                    segments.append((point, point, 0.0))
+        for capsule in clearance_spec.capsules:
+            transform = link_frames[capsule.link]
+            segments.append(
+                (world(transform, capsule.start), world(transform, capsule.end), capsule.radius)
+            )
+        clear = math.inf
+        for obstacle in scenario.obstacles:
+            for a, b, radius in segments:
+                clear = min(clear, _distance(a, b, radius, obstacle))
+        per_pose.append(clear)
+        min_clear = min(min_clear, clear)
+        if clear < d0 - SLACK:
+            failures.append(f"pose {i}: clearance {clear:.4g} m < d0 {d0:g} m")
+        for j, joint in enumerate(moving):
+            limit = joint.limit
+            if joint.type == "continuous" or limit is None or limit.lower is None:
+                continue
+            if not limit.lower - SLACK <= q[j] <= limit.upper + SLACK:
+                failures.append(
+                    f"pose {i}: joint {joint.name} = {q[j]:.4g} outside "
+                    f"[{limit.lower}, {limit.upper}]"
+                )
+    ratio = 0.0
+    bounds = scenario.solver.step_bounds
+    if bounds is not None and traj.shape[0] > 1:
+        steps = np.abs(np.diff(traj, axis=0))
+        ratio = float(np.max(steps / np.asarray(bounds)))
+        if check_box:
+            for i, j in np.argwhere(steps > np.asarray(bounds) + SLACK)[:5]:
+                failures.append(
+                    f"step {i + 1}: joint {j + 1} moved {math.degrees(steps[i, j]):.3g} deg > "
+                    f"{math.degrees(bounds[j]):g} deg"
+                )
+    return Verification(
+        ok=not failures,
+        poses_checked=poses,
+        max_position_error_m=max_pos,
+        max_orientation_error_rad=max_rot,
+        min_clearance_m=min_clear,
+        max_step_ratio=ratio,
+        failures=tuple(failures),
+        per_pose_clearance_m=tuple(per_pose),
+    )
