@@ -97,6 +97,7 @@ def resolve(
 METHOD_MODULES = [
     "redres.solvers.pattern_search.method",
     "redres.solvers.pattern_search.reduced",
+    "redres.spatial.sampled_dp",
 ]
 
 for _module in METHOD_MODULES:
