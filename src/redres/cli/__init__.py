@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 
 from redres.cli import catalog, plot, run
-from redres.cli.common import EXIT_INPUT, EXIT_INTERRUPTED, Parser
+from redres.cli.common import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser
 from redres.errors import RedresError
 
 SUBCOMMAND_MODULES = [run, catalog, plot]
