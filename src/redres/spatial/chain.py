@@ -142,7 +142,10 @@ class SerialChain:
 
     def jacobian(self, q: FloatArray) -> FloatArray:
         """Geometric Jacobian of the tip, ``(..., 6, n)``: rows ``(v, ω)`` in the world frame."""
-        rot, pos = self.frames(q)
+        return self.tip_jacobian_from_frames(*self.frames(q))
+
+    def tip_jacobian_from_frames(self, rot: FloatArray, pos: FloatArray) -> FloatArray:
+        """:meth:`jacobian` from the output of :meth:`frames` (saves a second FK pass)."""
         n = self.n_joints
         z = rot[..., 1 : n + 1, :, :] @ self.axes[..., None]
         z = z[..., 0]

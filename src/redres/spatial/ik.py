@@ -46,8 +46,9 @@ def task_residuals(
     free_axis: bool,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Residuals ``(..., 6)``, Jacobians ``(..., 6, n)``, position and orientation errors."""
-    rot, pos = chain.tip_transform(q)
-    jac = chain.jacobian(q)
+    frames = chain.frames(q)
+    rot, pos = frames[0][..., -1, :, :], frames[1][..., -1, :]
+    jac = chain.tip_jacobian_from_frames(*frames)
     e_p = p_d - pos
     if free_axis:
         z, zd = rot[..., :, 2], r_d[..., :, 2]
@@ -102,7 +103,10 @@ def solve_ik(
         residual, jac, e_pos, e_rot = task_residuals(chain, q, p_d, r_d, free_axis)
         evaluations += 1
         done = (e_pos <= position_tolerance) & (e_rot <= orientation_tolerance)
-        if np.all(done) or iterations == max_iterations:
+        # Newton converges quadratically: configurations still far off after a few steps are
+        # on no branch near their start, and more steps would only cost time.
+        stuck = (iterations >= 3) & (e_pos > 1e3 * position_tolerance + 1e-4)
+        if np.all(done | stuck) or iterations == max_iterations:
             break
         jf = jac[..., mask]
         lhs = jf @ np.swapaxes(jf, -1, -2) + damping**2 * eye

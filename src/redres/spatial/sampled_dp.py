@@ -42,6 +42,7 @@ from redres.strategy import StepOutcome, describe_step
 
 _HOMOTOPY_STAGES = 12
 _IK_MARGIN = 0.5  # nodes must meet the task to half its tolerance (the rest is rounding slack)
+_TUBE = 2.0  # a zoom pass spans +-_TUBE spacings of the previous grid
 
 
 @dataclass(frozen=True)
@@ -54,18 +55,27 @@ class SampledDynamicProgrammingOptions:
         samples: grid size S over the joint's limits (or [-π, π] if unlimited).
         ik_iterations: damped-Newton steps per pose and node.
         damping: λ [m] of the damped least squares.
+        refinements: zoom passes: each samples ``refine_samples`` values within ±2 grid
+            spacings of the last path at every pose (IK from the path's configuration) and
+            runs the Viterbi recursion again, shrinking the spacing by
+            ``(refine_samples - 1) / 4`` each time.
+        refine_samples: samples per pose of a zoom pass.
     """
 
     redundant_joint: int = 3
     samples: int = 181
     ik_iterations: int = 8
     damping: float = 1e-4
+    refinements: int = 2
+    refine_samples: int = 41
 
     def __post_init__(self) -> None:
         if self.redundant_joint < 1:
             raise OptionError("redundant_joint", self.redundant_joint, "a joint number >= 1")
         if self.samples < 2:
             raise OptionError("samples", self.samples, "an integer >= 2")
+        if self.refine_samples < 3:
+            raise OptionError("refine_samples", self.refine_samples, "an integer >= 3")
 
 
 def _feasible(
@@ -158,6 +168,15 @@ def run_sampled_dynamic_programming(
         layer_evals.append(result.evaluations * options.samples)
         layer_time.append(time.perf_counter() - t0)
     path, last = _viterbi(problem, layer_q, layer_ok)
+    spacing = (hi - lo) / (options.samples - 1)
+    for _ in range(options.refinements if last == problem.n_poses else 0):
+        refined = _refine(problem, layer_q, path, r, spacing, options)
+        spacing *= 2.0 * _TUBE / (options.refine_samples - 1)
+        fine_path, fine_last = _viterbi(problem, refined[0], refined[1])
+        evaluations += refined[2]
+        if fine_last < problem.n_poses:  # cannot happen with the old path in the tube
+            break
+        layer_q, layer_ok, path = refined[0], refined[1], fine_path
     trajectory = [np.asarray(problem.initial_joints, dtype=float)]
     records: list[StepRecord] = []
     for i, s in enumerate(path):
@@ -195,6 +214,51 @@ def run_sampled_dynamic_programming(
             "feasible_nodes_min": int(min(int(ok.sum()) for ok in layer_ok)),
         },
     )
+
+
+def _refine(
+    problem: SpatialProblem,
+    layer_q: list[FloatArray],
+    path: list[int],
+    r: int,
+    spacing: float,
+    options: SampledDynamicProgrammingOptions,
+) -> tuple[list[FloatArray], list[np.ndarray], int]:
+    r"""Layers on a finer grid, :math:`\pm` ``_TUBE`` coarse spacings around the path.
+
+    The chosen node of each pose is kept exactly (it is the tube's centre), so the refined
+    path can only cost less.
+    """
+    chain = problem.spatial_chain
+    free = np.ones(chain.n_joints, bool)
+    free[r] = False
+    offsets = np.linspace(-_TUBE * spacing, _TUBE * spacing, options.refine_samples)
+    offsets[np.argmin(np.abs(offsets))] = 0.0
+    lo, hi = chain.limits[r]
+    new_q, new_ok, evaluations = [], [], 0
+    for i, s in enumerate(path):
+        centre = layer_q[i][s]
+        starts = np.tile(centre, (offsets.size, 1))
+        starts[:, r] = np.clip(centre[r] + offsets, lo, hi)
+        target = problem.targets[i]
+        result = solve_ik(
+            chain,
+            starts,
+            target[:3],
+            quaternion_to_matrix(target[3:]),
+            free,
+            free_axis=problem.free_axis,
+            damping=options.damping,
+            max_iterations=options.ik_iterations,
+        )
+        q = result.q
+        q[np.abs(offsets) == 0.0] = centre
+        ok = _feasible(problem, q, (result.position_error, result.orientation_error))
+        ok[np.abs(offsets) == 0.0] = True
+        new_q.append(q)
+        new_ok.append(ok)
+        evaluations += result.evaluations * offsets.size
+    return new_q, new_ok, evaluations
 
 
 def _viterbi(

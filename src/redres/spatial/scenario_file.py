@@ -26,13 +26,12 @@ from redres.spatial.scenario import (
 from redres.spatial.urdf import UrdfError, load_chain
 
 POSE_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-SPATIAL_METHODS = (
-    "pattern_search",
-    "sampled_dynamic_programming",
-    "gradient_projection",
-    "slsqp",
-)
-"""Methods that handle a spatial arm; the others are refused at load time."""
+SPATIAL_METHODS = ("pattern_search", "sampled_dynamic_programming")
+"""Methods that handle a spatial arm; the others are refused at load time and by the runner.
+
+The Jacobian baselines can join once they take the task error and clearance gradients from
+``SpatialProblem.task_residual`` / ``task_jacobian`` / ``clearance_jacobian``.
+"""
 
 
 def parse_spatial_scenario(root: Table, text: str, base_dir: Path | None) -> SpatialScenario:
