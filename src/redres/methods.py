@@ -97,6 +97,10 @@ def resolve(
 METHOD_MODULES = [
     "redres.solvers.pattern_search.method",
     "redres.solvers.pattern_search.reduced",
+    "redres.solvers.baselines.gradient_projection",
+    "redres.solvers.baselines.extended_jacobian",
+    "redres.solvers.baselines.slsqp",
+    "redres.solvers.baselines.genetic",
     "redres.spatial.sampled_dp",
 ]
 
