@@ -1,0 +1,72 @@
+"""``redres compare``: several methods on one scenario; a table, ``compare.csv``, ``compare.json``.
+
+Exit codes: 0 when the comparison ran and its files were written, even if some methods
+failed (their rows say why: failing rows are results); 2 for invalid input (a bad scenario, an
+unknown method name), before anything runs; 130 when interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from redres.cli.common import EXIT_OK, sigterm_as_interrupt
+from redres.compare import compare_methods, format_table, write_comparison
+from redres.methods import method_names
+from redres.scenario_file import load_scenario
+
+
+def register(sub: Any) -> None:
+    compare = sub.add_parser(
+        "compare", help="run several methods on one scenario and tabulate them side by side"
+    )
+    compare.add_argument(
+        "scenario",
+        nargs="?",
+        default="paper-circle",
+        help="a TOML file or a built-in name (default: paper-circle)",
+    )
+    compare.add_argument(
+        "--methods",
+        help=f"comma-separated method names (default: all: {','.join(method_names())})",
+    )
+    compare.add_argument(
+        "--out", type=Path, help="comparison folder (default results/<scenario>-compare)"
+    )
+    compare.add_argument(
+        "--keep-going",
+        action="store_true",
+        help="carry every method past poses it cannot meet",
+    )
+    compare.set_defaults(handler=cmd_compare)
+
+
+def parse_methods(text: str | None) -> list[str] | None:
+    """``"a, b,c"`` as ``["a", "b", "c"]``; ``None`` (all methods) when not given."""
+    if text is None:
+        return None
+    return [name.strip() for name in text.split(",") if name.strip()]
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    out_dir = args.out or Path("results") / f"{scenario.name}-compare"
+
+    def progress(name: str) -> None:
+        print(f"running {name} ...", file=sys.stderr, flush=True)
+
+    with sigterm_as_interrupt():
+        rows = compare_methods(
+            scenario,
+            parse_methods(args.methods),
+            out_dir,
+            keep_going=args.keep_going,
+            on_method=progress,
+        )
+    write_comparison(out_dir, scenario, rows)
+    plural = "" if len(rows) == 1 else "s"
+    print(f"scenario {scenario.name}: {len(rows)} method{plural}, written to {out_dir}")
+    print(format_table(rows))
+    return EXIT_OK

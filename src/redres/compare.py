@@ -1,0 +1,270 @@
+"""Several methods on one scenario, side by side, every row re-verified from its file.
+
+:func:`compare_methods` runs each method through :func:`redres.runner.run_scenario` into
+``out_dir/<method>/``, reads the written ``trajectory.csv`` back and verifies it again with
+:func:`redres.verify.verify_trajectory` (the per-step box only for methods that impose it), so
+every figure of a row comes from the file a user can inspect, not from the solver's memory.
+A method that fails keeps its row: an unmet pose, a rejected trajectory, an exception or a
+missing optional dependency all give ``success = False`` and a ``reason``.
+:func:`write_comparison` writes ``compare.csv`` and ``compare.json`` atomically.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from redres.errors import RedresError
+from redres.io.atomic import write_text_atomic
+from redres.io.trajectory import read_trajectory
+from redres.methods import get_method, method_names
+from redres.runner import run_scenario
+from redres.scenario import Scenario
+from redres.verify import verify_trajectory
+
+# What run_scenario writes into a method's folder; removed before the method runs so that a
+# method that now fails early cannot leave an earlier run's files to be read as its own.
+RUN_FILES = ("trajectory.csv", "steps.csv", "summary.json")
+
+
+@dataclass(frozen=True)
+class CompareRow:
+    """One method's line of a comparison. Field names follow ``summary.json``.
+
+    Attributes:
+        method: method name.
+        success: every pose met, as the runner reports it, and the trajectory read back from
+            ``trajectory.csv`` accepted by the verifier.
+        status: the run's status (``success``, ``infeasible``, ``rejected``, ``interrupted``) or
+            ``error`` when the method raised.
+        poses_met: number of poses met.
+        poses: number of poses of the path.
+        total_displacement_l1: :math:`\\sum_i \\sum_j |\\Delta q_{ij}|` of the file's
+            trajectory [rad] (``None`` without a trajectory).
+        total_displacement_l2: :math:`\\sum_i \\|\\Delta q_i\\|_2` [rad].
+        max_position_error_m: largest per-axis position error, re-verified [m].
+        max_orientation_error_deg: largest orientation error, re-verified [deg].
+        min_clearance_m: smallest clearance, re-verified [m] (``None`` without obstacles).
+        function_evaluations: the method's evaluation count (its own unit; see each method).
+        wall_time_s: wall time of the solve [s].
+        verified: the file's trajectory passes the independent verification, complete.
+        uses_step_box: whether the method imposes (and is checked against) the per-step box.
+        reason: why the method failed (empty on success).
+        out_dir: the method's result folder.
+    """
+
+    method: str
+    success: bool
+    status: str
+    poses_met: int
+    poses: int
+    total_displacement_l1: float | None
+    total_displacement_l2: float | None
+    max_position_error_m: float | None
+    max_orientation_error_deg: float | None
+    min_clearance_m: float | None
+    function_evaluations: int | None
+    wall_time_s: float | None
+    verified: bool
+    uses_step_box: bool
+    reason: str
+    out_dir: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def compare_method(
+    scenario: Scenario, method: str, out_dir: Path, *, keep_going: bool = False
+) -> CompareRow:
+    """Run one method into ``out_dir`` and build its row from the written trajectory."""
+    uses_box = get_method(method).uses_step_box
+    for name in RUN_FILES:
+        (out_dir / name).unlink(missing_ok=True)
+    start = time.perf_counter()
+    try:
+        run = run_scenario(scenario, method, out_dir=out_dir, keep_going=keep_going)
+    except Exception as error:  # a crashing method is a row of the comparison, not its end
+        return CompareRow(
+            method=method,
+            success=False,
+            status="error",
+            poses_met=0,
+            poses=scenario.n_poses,
+            total_displacement_l1=None,
+            total_displacement_l2=None,
+            max_position_error_m=None,
+            max_orientation_error_deg=None,
+            min_clearance_m=None,
+            function_evaluations=None,
+            wall_time_s=time.perf_counter() - start,
+            verified=False,
+            uses_step_box=uses_box,
+            reason=f"{type(error).__name__}: {error}",
+            out_dir=str(out_dir),
+        )
+    trajectory = read_trajectory(out_dir / "trajectory.csv")
+    check = verify_trajectory(scenario, trajectory, check_box=uses_box, expect_complete=True)
+    steps = np.diff(trajectory, axis=0)
+    success = run.result.success and check.ok
+    reason = ""
+    if not run.result.success:
+        reason = run.result.message
+    elif not check.ok:
+        reason = f"re-verification of trajectory.csv failed: {check.failures[0]}"
+    return CompareRow(
+        method=method,
+        success=success,
+        status=run.result.status.value,
+        poses_met=sum(record.met for record in run.result.steps),
+        poses=scenario.n_poses,
+        total_displacement_l1=float(np.sum(np.abs(steps))),
+        total_displacement_l2=float(np.sum(np.linalg.norm(steps, axis=1))),
+        max_position_error_m=check.max_position_error_m if check.poses_checked else None,
+        max_orientation_error_deg=(
+            math.degrees(check.max_orientation_error_rad) if check.poses_checked else None
+        ),
+        min_clearance_m=_finite(check.min_clearance_m),
+        function_evaluations=run.result.function_evaluations,
+        wall_time_s=run.result.wall_time_s,
+        verified=check.ok,
+        uses_step_box=uses_box,
+        reason=reason,
+        out_dir=str(out_dir),
+    )
+
+
+def compare_methods(
+    scenario: Scenario,
+    methods: Sequence[str] | None,
+    out_dir: str | os.PathLike[str],
+    *,
+    keep_going: bool = False,
+    on_method: Callable[[str], None] | None = None,
+) -> list[CompareRow]:
+    """Run ``methods`` (default: every registered one) on ``scenario``, one row each.
+
+    Every name is checked before anything runs (an unknown one raises
+    :class:`~redres.errors.UnknownNameError`). Each method writes ``out_dir/<method>/``;
+    ``compare.csv``/``compare.json`` are written by :func:`write_comparison`.
+
+    Args:
+        scenario: the scenario every method solves, with its own default options.
+        methods: method names, in the order of the rows; ``None`` for all registered methods.
+        out_dir: the comparison's folder.
+        keep_going: carry each method past poses it cannot meet.
+        on_method: called with a method's name just before it runs (progress).
+    """
+    names = list(methods) if methods is not None else method_names()
+    if not names:
+        raise RedresError("no methods to compare")
+    for name in names:
+        get_method(name)
+    root = Path(out_dir)
+    rows = []
+    for name in names:
+        if on_method is not None:
+            on_method(name)
+        rows.append(compare_method(scenario, name, root / name, keep_going=keep_going))
+    return rows
+
+
+COLUMNS = [field.name for field in dataclasses.fields(CompareRow)]
+
+
+def _csv_cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, float):
+        return repr(value)
+    text = str(value)
+    if any(c in text for c in ',"\n'):
+        return '"' + text.replace('"', '""').replace("\n", " ") + '"'
+    return text
+
+
+def comparison_csv(rows: Sequence[CompareRow]) -> str:
+    """``compare.csv``: a header of :class:`CompareRow`'s fields, one line per row."""
+    lines = [",".join(COLUMNS)]
+    lines.extend(",".join(_csv_cell(getattr(row, c)) for c in COLUMNS) for row in rows)
+    return "\n".join(lines) + "\n"
+
+
+def comparison_json(scenario: Scenario, rows: Sequence[CompareRow]) -> str:
+    """``compare.json``: ``{"scenario": name, "rows": [row, ...]}``."""
+    data = {"scenario": scenario.name, "rows": [row.as_dict() for row in rows]}
+    return json.dumps(data, indent=2) + "\n"
+
+
+def write_comparison(
+    out_dir: str | os.PathLike[str], scenario: Scenario, rows: Sequence[CompareRow]
+) -> None:
+    """Write ``compare.csv`` and ``compare.json`` into ``out_dir`` atomically."""
+    root = Path(out_dir)
+    write_text_atomic(root / "compare.csv", comparison_csv(rows))
+    write_text_atomic(root / "compare.json", comparison_json(scenario, rows))
+
+
+def _fmt(value: float | int | None, spec: str, scale: float | None = None) -> str:
+    if value is None:
+        return "-"
+    return format(value if scale is None else value * scale, spec)
+
+
+def format_table(rows: Sequence[CompareRow]) -> str:
+    """The comparison as a fixed-width text table (errors and clearance in mm)."""
+    header = (
+        "method",
+        "ok",
+        "poses met",
+        "sum|dq| [rad]",
+        "sum||dq|| [rad]",
+        "max pos err [mm]",
+        "max rot err [deg]",
+        "min clear [mm]",
+        "evaluations",
+        "time [s]",
+        "verified",
+    )
+    table = [header]
+    for r in rows:
+        table.append(
+            (
+                r.method,
+                "yes" if r.success else "NO",
+                f"{r.poses_met}/{r.poses}",
+                _fmt(r.total_displacement_l1, ".4f"),
+                _fmt(r.total_displacement_l2, ".4f"),
+                _fmt(r.max_position_error_m, ".4f", 1e3),
+                _fmt(r.max_orientation_error_deg, ".4f"),
+                _fmt(r.min_clearance_m, ".3f", 1e3),
+                _fmt(r.function_evaluations, ","),
+                _fmt(r.wall_time_s, ".2f"),
+                "yes" if r.verified else "no",
+            )
+        )
+    widths = [max(len(line[i]) for line in table) for i in range(len(header))]
+    lines = [
+        "  ".join(
+            cell.ljust(w) if i == 0 else cell.rjust(w)
+            for i, (cell, w) in enumerate(zip(line, widths, strict=True))
+        )
+        for line in table
+    ]
+    failures = [f"  {r.method}: {r.reason}" for r in rows if r.reason]
+    return "\n".join(lines + (["failures:", *failures] if failures else []))
