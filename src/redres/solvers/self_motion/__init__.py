@@ -1,0 +1,1 @@
+"""Self-motion solvers for planar arms: exact sequential optimum and dynamic programming."""
