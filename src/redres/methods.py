@@ -102,6 +102,7 @@ METHOD_MODULES = [
     "redres.solvers.baselines.slsqp",
     "redres.solvers.baselines.genetic",
     "redres.spatial.sampled_dp",
+    "redres.solvers.self_motion.method",
 ]
 
 for _module in METHOD_MODULES:

@@ -1,0 +1,158 @@
+"""Registers ``self_motion`` (exact sequential optimum) and ``dynamic_programming`` (global).
+
+Both use the closed-form self-motion of planar arms, meet the task exactly, and do not impose
+the per-step box unless ``use_step_box`` is set (so the verifier does not check it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from redres.methods import Method, RunSettings, register
+from redres.problem import Problem, StepProblem
+from redres.result import Result, Status, StepRecord
+from redres.solvers.self_motion.closed_form import planar_self_motion
+from redres.solvers.self_motion.dynamic_programming import PathOutcome, solve_path
+from redres.solvers.self_motion.options import DynamicProgrammingOptions, SelfMotionOptions
+from redres.solvers.self_motion.samples import PoseSampler, infeasible_outcome
+from redres.solvers.self_motion.sequential import SelfMotionStepSolver
+from redres.strategy import StepOutcome, describe_step, solve_sequential
+
+
+def run_self_motion(problem: Problem, options: SelfMotionOptions, settings: RunSettings) -> Result:
+    """Pose after pose, the global minimiser of the step cost over the pose's self-motion."""
+    motion = planar_self_motion(problem.robot, "self_motion")
+    solver = SelfMotionStepSolver(motion, options, np.random.default_rng(settings.seed))
+    return solve_sequential(
+        problem,
+        solver,
+        "self_motion",
+        keep_going=settings.keep_going,
+        use_box=options.use_step_box,
+        on_step=settings.on_step,
+    )
+
+
+def run_dynamic_programming(
+    problem: Problem, options: DynamicProgrammingOptions, settings: RunSettings
+) -> Result:
+    """The whole path at once: graph search over the self-motion samples, then refinement.
+
+    ``keep_going`` has no effect: a global search has no "next pose" to carry on from when a
+    pose cannot be reached; the result stops before it, as the sequential methods do.
+    """
+    motion = planar_self_motion(problem.robot, "dynamic_programming")
+    start = time.perf_counter()
+    path = solve_path(problem, motion, options, options.samples)
+    info: dict[str, Any] = {"resolution": _resolution(path, options), "total": path.total}
+    info["grid_total"] = path.grid_total
+    evaluations = path.evaluations
+    if options.check_halved:
+        halved = solve_path(problem, motion, options, max(4, options.samples // 2))
+        evaluations += halved.evaluations
+        info["halved"] = {"resolution": _resolution(halved, options), "total": halved.total}
+        info["halved"]["grid_total"] = halved.grid_total
+    records = _records(problem, path, options, (time.perf_counter() - start) / problem.n_poses)
+    failed = next((r.pose for r in records if not r.met), None)
+    status = Status.SUCCESS if failed is None else Status.INFEASIBLE
+    message = f"all {problem.n_poses} poses met" if failed is None else _failure(records, failed)
+    return Result(
+        method="dynamic_programming",
+        trajectory=path.trajectory,
+        steps=tuple(records),
+        status=status,
+        message=message,
+        n_poses=problem.n_poses,
+        failed_pose=failed,
+        function_evaluations=evaluations,
+        wall_time_s=time.perf_counter() - start,
+        info=info,
+    )
+
+
+def _resolution(path: PathOutcome, options: DynamicProgrammingOptions) -> dict[str, Any]:
+    return {
+        "samples_per_pose": path.states_per_pose,
+        "feasible_samples_max": path.feasible_states,
+        "grid_spacing_deg": math.degrees(path.grid_spacing),
+        "band_deg": path.band,
+        "tube_levels": path.levels,
+        "lp_iterations": path.lp_iterations,
+    }
+
+
+def _records(
+    problem: Problem, path: PathOutcome, options: DynamicProgrammingOptions, share_s: float
+) -> list[StepRecord]:
+    """Per-pose records checked like the sequential methods' (strict feasibility).
+
+    The search does not work pose by pose, so each pose is credited an equal share of the wall
+    time; evaluations are all in the result's total.
+    """
+    trajectory = path.trajectory
+    records = []
+    for index in range(1, trajectory.shape[0]):
+        step = problem.step(index, trajectory[index - 1], use_box=options.use_step_box)
+        records.append(describe_step(step, StepOutcome(trajectory[index], 0, 0), share_s))
+    if path.unreachable_pose is not None:
+        index = path.unreachable_pose
+        step = problem.step(index, trajectory[-1], use_box=options.use_step_box)
+        record = describe_step(step, _unreachable(problem, step, options), 0.0)
+        if record.met:  # feasible off the search's grid: the grid was too coarse for this pose
+            record = dataclasses.replace(
+                record,
+                met=False,
+                message=f"no feasible configuration on the search grid ({path.states_per_pose} "
+                "samples per pose); more samples may find one",
+            )
+        records.append(record)
+    return records
+
+
+def _unreachable(
+    problem: Problem, step: StepProblem, options: DynamicProgrammingOptions
+) -> StepOutcome:
+    """Why no path reaches a pose: no feasible configuration on a whole-turn scan from the
+    last pose reached, or (with the box) none within the box."""
+    motion = planar_self_motion(problem.robot, "dynamic_programming")
+    sampler = PoseSampler(motion, problem, step.target, step.q_prev, step.lower, step.upper)
+    r = motion.redundancy
+    per_joint = options.samples if r == 1 else max(4, round(options.samples ** (1.0 / r)))
+    axes = [step.q_prev[j] + np.linspace(-np.pi, np.pi, per_joint) for j in range(r)]
+    params = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, r)
+    samples = sampler.both_branches(params)
+    if not np.any(samples.feasible):
+        return infeasible_outcome(sampler, samples, samples.feasible.size)
+    # Feasible configurations exist, so the path search lost them only through the box.
+    best = np.unravel_index(int(np.argmin(samples.cost)), samples.cost.shape)
+    return StepOutcome(samples.q[best], 0, 0, "no path reaches this pose within the per-step box")
+
+
+def _failure(records: list[StepRecord], failed: int) -> str:
+    record = next(r for r in records if r.pose == failed)
+    return f"pose {failed}: {record.message}"
+
+
+register(
+    Method(
+        "self_motion",
+        SelfMotionOptions,
+        run_self_motion,
+        "exact sequential optimum: per pose, the best configuration of the whole self-motion",
+        uses_step_box=False,
+    )
+)
+register(
+    Method(
+        "dynamic_programming",
+        DynamicProgrammingOptions,
+        run_dynamic_programming,
+        "global optimum of the total joint motion: graph search over self-motion samples",
+        uses_step_box=False,
+    )
+)

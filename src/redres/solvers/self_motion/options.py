@@ -1,0 +1,105 @@
+"""Options of the self-motion methods ``self_motion`` (sequential) and ``dynamic_programming``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from redres.errors import OptionError
+from redres.solvers.self_motion.samples import TieBreak
+
+
+def _require(name: str, value: float, ok: bool, expected: str) -> None:
+    if not ok:
+        raise OptionError(name, value, expected)
+
+
+@dataclass(frozen=True)
+class SelfMotionOptions:
+    """Settings of the exact sequential optimum (``self_motion``).
+
+    At each pose the step cost ‖q − q_prev‖ is minimised over the whole self-motion manifold:
+    both elbow branches and the full range of the redundant joints.
+
+    Attributes:
+        samples: r = 1: grid points over the redundant joint's range (one turn, or its bounds),
+            so the spacing is 2π/samples [rad] (720: 0.5°). The grid contains q_prev's own
+            value, where the 1-norm cost has a kink.
+        window: half-width of the first scan around q_prev's redundant joint [rad]. Since
+            ‖Δq‖_p ≥ |Δq_1|, nothing outside ±c of q_prev can beat a cost c, so the scan widens
+            (to the best cost found, at least doubling, or to the whole turn) until its best
+            cost is within the window: the result is the same as scanning the whole range.
+        candidates: number of grid local minima (over both branches) refined; the best refined
+            one is returned.
+        zoom_points: points per refinement level of :func:`~.zoom.zoom_minimize` (odd); each
+            level shrinks the bracket by (zoom_points − 1)/2.
+        tolerance: refinement stops once the bracket half-width is below it [rad].
+        random_samples: r ≥ 2: number of seeded uniform samples of the r redundant joints over
+            their range (the previous configuration's values are added), from which the
+            ``candidates`` best are refined with Nelder-Mead.
+        tie_break: secondary cost among configurations of equal step cost (the 1-norm cost is
+            exactly flat along the self-motion wherever all joints move the same way):
+            ``"redundant_joints"`` the least motion of the redundant joints, ``"euclidean"``
+            the least ‖Δq‖₂, ``"none"`` whatever the grid finds first (resolution-dependent).
+            See :data:`~redres.solvers.self_motion.samples.TieBreak`.
+        use_step_box: also impose the per-step box q_prev ± step_bounds (off by default: the
+            method looks for the best configuration anywhere on the self-motion manifold).
+    """
+
+    samples: int = 720
+    window: float = 0.3
+    candidates: int = 4
+    zoom_points: int = 65
+    tolerance: float = 1e-9
+    random_samples: int = 4096
+    tie_break: TieBreak = "redundant_joints"
+    use_step_box: bool = False
+
+    def __post_init__(self) -> None:
+        _require("samples", self.samples, self.samples >= 3, "an integer >= 3")
+        _require("window", self.window, self.window > 0.0, "a number > 0")
+        _require("candidates", self.candidates, self.candidates >= 1, "an integer >= 1")
+        _require("zoom_points", self.zoom_points, self.zoom_points >= 3, "an integer >= 3")
+        _require("tolerance", self.tolerance, self.tolerance > 0.0, "a number > 0")
+        _require("random_samples", self.random_samples, self.random_samples >= 1, ">= 1")
+
+
+@dataclass(frozen=True)
+class DynamicProgrammingOptions:
+    """Settings of the global optimum over the whole path (``dynamic_programming``).
+
+    Attributes:
+        samples: grid points per turn of each sampled joint (spacing 2π/samples [rad]). With
+            r = 1 every joint gets its own chart (:mod:`~redres.solvers.self_motion.charts`),
+            so a pose has up to 2·n·samples states; with r ≥ 2 the first r joints share a
+            product grid of ⌊samples^(1/r)⌉ values each (2·that^r states). Grids are anchored
+            at the initial joints and shared by every pose.
+        band_deg: largest change of joint 1 (r = 1) or of each redundant joint (r ≥ 2) between
+            consecutive poses that the graph search considers [deg]; the first step, from the
+            initial joints, is free.
+        lp_iterations: most linear programmes of the whole-path refinement of 1- and ∞-norm
+            costs (:mod:`~redres.solvers.self_motion.slp`; 0: no refinement).
+        refine_levels: most levels of the tube refinement used for the 2-norm cost.
+        refine_factor: refinement ratio of the grid spacing per tube level.
+        refine_width: tube half-width in spacings of the previous level.
+        tolerance: the refinements stop once the trust radius or the spacing is below it [rad].
+        check_halved: also solve with half the samples (same band) and report that total in
+            ``Result.info`` as convergence evidence.
+        use_step_box: impose the per-step box |q_i − q_(i−1)| ≤ step_bounds on every transition.
+    """
+
+    samples: int = 180
+    band_deg: float = 5.0
+    lp_iterations: int = 100
+    refine_levels: int = 12
+    refine_factor: int = 8
+    refine_width: int = 2
+    tolerance: float = 1e-10
+    check_halved: bool = True
+    use_step_box: bool = False
+
+    def __post_init__(self) -> None:
+        _require("samples", self.samples, self.samples >= 4, "an integer >= 4")
+        _require("band_deg", self.band_deg, self.band_deg > 0.0, "a number > 0")
+        _require("refine_factor", self.refine_factor, self.refine_factor >= 2, "an integer >= 2")
+        _require("refine_width", self.refine_width, self.refine_width >= 1, "an integer >= 1")
+        _require("tolerance", self.tolerance, self.tolerance > 0.0, "a number > 0")

@@ -1,0 +1,68 @@
+r"""Grid zoom: refining many brackets of a scalar parameter at once, feasibility kept.
+
+Each bracket :math:`[x - h, x + h]` is sampled at P equally spaced points (P odd, so the centre
+is among them); the best feasible point becomes the new centre and the half-width shrinks to the
+spacing :math:`2h / (P - 1)`. If the cost is unimodal on the bracket (feasible part), its
+minimiser stays within one spacing of the best point, so after L levels it is located to
+:math:`h (2/(P-1))^L`. A minimum on a feasibility boundary (clearance = d0, the wrist at full
+reach, a bound) is approached the same way: infeasible points cost ``inf`` and the best feasible
+point converges to the boundary from the feasible side, so the answer is always feasible.
+
+Unlike golden-section search this costs a few vectorised evaluations instead of ~50 scalar ones,
+and it does not need the cost to be smooth (the 1-norm step cost has kinks exactly where the
+optimum tends to be, where a joint stops moving).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from redres.robots.base import FloatArray
+
+CostFn = Callable[[FloatArray, np.ndarray], FloatArray]
+"""``cost(x, rows)``: cost of points ``x`` ``(b, P)`` of brackets ``rows`` ``(b,)``, inf if
+infeasible."""
+
+
+def zoom_minimize(
+    cost: CostFn,
+    centers: FloatArray,
+    half_width: float,
+    tolerance: float,
+    points: int = 33,
+) -> tuple[FloatArray, FloatArray, int, int]:
+    """Refine the brackets ``centers ± half_width`` of a scalar parameter.
+
+    Args:
+        cost: vectorised cost (``CostFn``); ``inf`` marks infeasible points.
+        centers: ``(b,)`` bracket centres, each feasible (finite cost).
+        half_width: initial half-width h (typically one grid spacing).
+        tolerance: stop once the half-width is below it (the parameter's tolerance).
+        points: P, odd and ≥ 3.
+
+    Returns:
+        The best points ``(b,)``, their costs ``(b,)``, the number of cost evaluations (points)
+        and the number of levels.
+    """
+    points = max(3, points | 1)
+    rows = np.arange(centers.shape[0])
+    x = np.asarray(centers, dtype=float).copy()
+    best = cost(x[:, None], rows)[:, 0]
+    grid = np.linspace(-1.0, 1.0, points)
+    h = float(half_width)
+    evaluations = x.size
+    levels = 0
+    while h > tolerance and x.size:
+        trial = x[:, None] + h * grid
+        values = cost(trial, rows)
+        evaluations += values.size
+        pick = np.argmin(values, axis=1)
+        value = values[rows, pick]
+        better = value < best
+        x = np.where(better, trial[rows, pick], x)
+        best = np.where(better, value, best)
+        h *= 2.0 / (points - 1)
+        levels += 1
+    return x, best, evaluations, levels
