@@ -8,13 +8,13 @@ unknown method name), before anything runs; 130 when interrupted.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
 from redres.cli.common import EXIT_OK, sigterm_as_interrupt
 from redres.compare import compare_methods, format_table, write_comparison
 from redres.methods import method_names
+from redres.progress import progress_bar
 from redres.scenario_file import load_scenario
 
 
@@ -40,6 +40,9 @@ def register(sub: Any) -> None:
         action="store_true",
         help="carry every method past poses it cannot meet",
     )
+    compare.add_argument(
+        "--plot", action="store_true", help="also write compare.png and each method's pictures"
+    )
     compare.set_defaults(handler=cmd_compare)
 
 
@@ -53,19 +56,32 @@ def parse_methods(text: str | None) -> list[str] | None:
 def cmd_compare(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     out_dir = args.out or Path("results") / f"{scenario.name}-compare"
+    if args.plot:  # fail before solving when the pictures cannot be drawn
+        from redres.plots.backend import require_matplotlib
 
-    def progress(name: str) -> None:
-        print(f"running {name} ...", file=sys.stderr, flush=True)
+        require_matplotlib()
+    names = parse_methods(args.methods) or method_names()
+    # One step per method, drawn only on a terminal: logs and pipes stay quiet.
+    with progress_bar(len(names), "compare", unit="method") as bar:
+        started = 0
 
-    with sigterm_as_interrupt():
-        rows = compare_methods(
-            scenario,
-            parse_methods(args.methods),
-            out_dir,
-            keep_going=args.keep_going,
-            on_method=progress,
-        )
+        def progress(name: str) -> None:
+            nonlocal started
+            if started:  # the previous method has finished
+                bar.update(1)
+            started += 1
+            bar.describe(name)
+
+        with sigterm_as_interrupt():
+            rows = compare_methods(
+                scenario, names, out_dir, keep_going=args.keep_going, on_method=progress
+            )
+        bar.update(1)
     write_comparison(out_dir, scenario, rows)
+    if args.plot:
+        from redres.plots import write_compare_plot
+
+        print(f"pictures         {write_compare_plot(out_dir, names)}")
     plural = "" if len(rows) == 1 else "s"
     print(f"scenario {scenario.name}: {len(rows)} method{plural}, written to {out_dir}")
     print(format_table(rows))
