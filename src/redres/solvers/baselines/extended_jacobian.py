@@ -37,6 +37,8 @@ does not solve the extra equations exactly there. A pose that does not converge,
 with a clearance below d0, is recorded as not met: nothing else enforces d0 here.
 
 Like GPM, EJM does not impose the per-step box (registered with ``uses_step_box=False``).
+Evaluations count kinematics evaluations: one per Newton iterate plus 2n for the central
+differences of its extended Jacobian.
 """
 
 from __future__ import annotations

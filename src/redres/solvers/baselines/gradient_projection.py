@@ -30,6 +30,9 @@ GPM takes whatever step the pseudo-inverse gives: it does **not** impose the per
 ``q_prev ± step_bounds`` (the method is registered with ``uses_step_box=False``, so the
 verifier does not check the box either), and it ignores joint limits, which the strategy still
 checks at every pose.
+
+Evaluations count the configurations at which the kinematics (pose, Jacobian, clearances)
+were evaluated; iterations count the null-space steps and Newton corrections.
 """
 
 from __future__ import annotations

@@ -24,7 +24,9 @@ SLSQP is a local method started at :math:`q_{i-1}`: it finds a KKT point, not ne
 global optimum of the step. When that run ends on a point that is not strictly feasible (e.g.
 "positive directional derivative for linesearch" or incompatible linearised constraints), it is
 restarted once from the Gauss-Newton point :math:`q_{i-1} + J^+ e` clipped into the bounds
-(``restart``); an unmet pose reports the first run's point.
+(``restart``); an unmet pose reports the first run's point. Evaluations count the distinct
+configurations at which the constraints and their Jacobian were computed (the objective is
+free).
 """
 
 from __future__ import annotations
