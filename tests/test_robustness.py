@@ -126,3 +126,10 @@ def test_a_killed_run_leaves_complete_consistent_outputs(tmp_path: Path) -> None
     total = float(np.sum(np.abs(np.diff(traj, axis=0))))
     assert total == pytest.approx(summary["total_displacement_l1"], rel=1e-12)
     assert not list(out.glob(".*.tmp"))  # no half-written temporary files left behind
+
+
+def test_keep_going_message_names_the_first_unmet_pose(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    main(["run", str(write(tmp_path, unreachable_text())), "--out", str(out), "--keep-going"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert "first pose 3:" in summary["message"]

@@ -69,9 +69,10 @@ def solve_sequential(
             outcome = solver.solve_step(step)
             record = describe_step(step, outcome, time.perf_counter() - t0)
             if not record.met:
-                failed = failed or index
+                if failed is None:  # the message names the first pose that was not met
+                    failed = index
+                    message = f"pose {index}: {record.message}"
                 status = Status.INFEASIBLE
-                message = f"pose {index}: {record.message}"
                 if not keep_going:
                     records.append(record)
                     break
