@@ -133,3 +133,34 @@ def test_keep_going_message_names_the_first_unmet_pose(tmp_path: Path) -> None:
     main(["run", str(write(tmp_path, unreachable_text())), "--out", str(out), "--keep-going"])
     summary = json.loads((out / "summary.json").read_text())
     assert "first pose 3:" in summary["message"]
+
+
+def test_an_interrupted_compare_keeps_the_methods_that_finished(tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    scenario = write(tmp_path, paper_text(steps=120, options='backend = "numpy"'))
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "redres",
+            "compare",
+            str(scenario),
+            "--out",
+            str(out),
+            "--methods",
+            "reduced_pattern_search,pattern_search",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 90
+    while not (out / "pattern_search" / "summary.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    stdout, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    rows = json.loads((out / "compare.json").read_text())["rows"]
+    assert [row["method"] for row in rows] == ["reduced_pattern_search", "pattern_search"]
+    assert rows[0]["success"] is True
+    assert rows[1]["status"] == "interrupted"

@@ -174,12 +174,28 @@ def compare_methods(
     for name in names:
         get_method(name)
     root = Path(out_dir)
-    rows = []
-    for name in names:
-        if on_method is not None:
-            on_method(name)
-        rows.append(compare_method(scenario, name, root / name, keep_going=keep_going))
+    rows: list[CompareRow] = []
+    try:
+        for name in names:
+            if on_method is not None:
+                on_method(name)
+            rows.append(compare_method(scenario, name, root / name, keep_going=keep_going))
+            if rows[-1].status == "interrupted":  # Ctrl-C stops the comparison, not one method
+                break
+    except KeyboardInterrupt:
+        # Keep what finished: the caller writes the rows so far and reports the interruption.
+        raise ComparisonInterrupted(rows) from None
+    if rows and rows[-1].status == "interrupted":
+        raise ComparisonInterrupted(rows)
     return rows
+
+
+class ComparisonInterrupted(KeyboardInterrupt):
+    """A comparison stopped by the user; ``rows`` holds the methods run so far."""
+
+    def __init__(self, rows: list[CompareRow]) -> None:
+        super().__init__("comparison interrupted")
+        self.rows = rows
 
 
 COLUMNS = [field.name for field in dataclasses.fields(CompareRow)]

@@ -11,8 +11,13 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from redres.cli.common import EXIT_OK, sigterm_as_interrupt
-from redres.compare import compare_methods, format_table, write_comparison
+from redres.cli.common import EXIT_INTERRUPTED, EXIT_OK, sigterm_as_interrupt
+from redres.compare import (
+    ComparisonInterrupted,
+    compare_methods,
+    format_table,
+    write_comparison,
+)
 from redres.methods import method_names
 from redres.progress import progress_bar
 from redres.scenario_file import load_scenario
@@ -72,10 +77,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
             started += 1
             bar.describe(name)
 
-        with sigterm_as_interrupt():
-            rows = compare_methods(
-                scenario, names, out_dir, keep_going=args.keep_going, on_method=progress
-            )
+        try:
+            with sigterm_as_interrupt():
+                rows = compare_methods(
+                    scenario, names, out_dir, keep_going=args.keep_going, on_method=progress
+                )
+        except ComparisonInterrupted as stop:
+            write_comparison(out_dir, scenario, stop.rows)
+            print(f"interrupted: {len(stop.rows)} of {len(names)} methods written to {out_dir}")
+            print(format_table(stop.rows))
+            return EXIT_INTERRUPTED
         bar.update(1)
     write_comparison(out_dir, scenario, rows)
     if args.plot:
