@@ -43,11 +43,11 @@ from redres.problem import Problem
 from redres.robots.base import FloatArray
 from redres.solvers.self_motion.charts import chart_states
 from redres.solvers.self_motion.closed_form import TWO_PI, SelfMotion, wrap_to_pi
-from redres.solvers.self_motion.grid import parameter_grid, tube
+from redres.solvers.self_motion.grid import parameter_grid, points_per_joint, tube
 from redres.solvers.self_motion.options import DynamicProgrammingOptions
 from redres.solvers.self_motion.samples import PoseSampler
 from redres.solvers.self_motion.slp import PathModel, refine_path
-from redres.solvers.self_motion.viterbi import StepCost, shortest_path
+from redres.solvers.self_motion.viterbi import PathSolution, StepCost, shortest_path
 
 Evaluator = Callable[[FloatArray], tuple[FloatArray, FloatArray, np.ndarray, np.ndarray]]
 """``evaluate(s)`` for ``s`` ``(N, P, r)`` on the path's branches: q, clearances, feasible,
@@ -74,6 +74,8 @@ class PathOutcome:
         lp_iterations: linear programmes solved by the final refinement.
         evaluations: configurations evaluated.
         unreachable_pose: first pose no path reaches, if any.
+        seeded: the refinement started from the sequential optimum (cheaper than the graph
+            search's path), not from the graph search's.
     """
 
     trajectory: FloatArray
@@ -88,6 +90,7 @@ class PathOutcome:
     lp_iterations: int
     evaluations: int
     unreachable_pose: int | None = None
+    seeded: bool = False
 
 
 def wrapping_joints(problem: Problem) -> np.ndarray:
@@ -99,9 +102,22 @@ def wrapping_joints(problem: Problem) -> np.ndarray:
 
 
 def solve_path(
-    problem: Problem, motion: SelfMotion, options: DynamicProgrammingOptions, samples: int
+    problem: Problem,
+    motion: SelfMotion,
+    options: DynamicProgrammingOptions,
+    samples: int,
+    seed_path: FloatArray | None = None,
 ) -> PathOutcome:
-    """Graph search, then refinement, with ``samples`` grid points per turn (module docstring)."""
+    """Graph search, then refinement, with ``samples`` grid points per turn (module docstring).
+
+    Args:
+        problem: the whole-path problem.
+        motion: the arm's self-motion.
+        options: the method's options.
+        samples: grid points per turn.
+        seed_path: ``(N, n)`` a feasible path (the sequential optimum) refined instead of the
+            graph search's when it is cheaper (r ≥ 2, where the grid is coarse).
+    """
     start = np.asarray(problem.initial_joints, dtype=float)
     limits = problem.robot.joint_limits
     n = problem.n_joints
@@ -117,7 +133,7 @@ def solve_path(
         spacing = TWO_PI / samples
         solution = shortest_path(start, q, feasible, cost, charts.neighbours(band))
     else:
-        per_joint = max(4, round(samples ** (1.0 / motion.redundancy)))
+        per_joint = points_per_joint(motion.redundancy, samples)
         grid = parameter_grid(start[: motion.redundancy], lower[:-3], upper[:-3], per_joint)
         q, feasible = _states(sampler, grid.values())
         generated, spacing = feasible.size, grid.spacing
@@ -128,6 +144,13 @@ def solve_path(
         )
     states = solution.states
     path_q = q[np.arange(states.size), states]
+    seeded = False
+    if seed_path is not None:
+        previous = np.concatenate([start[None, :], seed_path[:-1]], axis=0)
+        seed_total = float(np.sum(cost(seed_path, previous)))
+        if solution.unreachable_pose is not None or seed_total < solution.total:
+            path_q, seeded = np.asarray(seed_path, dtype=float), True
+            solution = PathSolution(np.zeros(len(path_q), np.intp), cost(path_q, previous))
     outcome = PathOutcome(
         trajectory=np.vstack([start, path_q]),
         total=solution.total,
@@ -141,6 +164,7 @@ def solve_path(
         lp_iterations=0,
         evaluations=generated,
         unreachable_pose=solution.unreachable_pose,
+        seeded=seeded,
     )
     if solution.unreachable_pose is not None:
         return replace(outcome, trajectory=_continuous_path(start, path_q, cost))

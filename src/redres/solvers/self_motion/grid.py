@@ -73,6 +73,14 @@ class ParameterGrid:
         return np.repeat(table, BRANCHES, axis=0)
 
 
+def points_per_joint(redundancy: int, samples: int) -> int:
+    """Grid values per redundant joint: ``samples`` for r = 1, ⌊samples^(1/r)⌉ (at least 4) for
+    r ≥ 2, so that the product grid keeps about ``samples`` points."""
+    if redundancy == 1:
+        return samples
+    return max(4, round(samples ** (1.0 / redundancy)))
+
+
 def parameter_grid(
     anchor: FloatArray,
     lower: FloatArray,

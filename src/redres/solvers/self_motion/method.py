@@ -16,8 +16,10 @@ import numpy as np
 from redres.methods import Method, RunSettings, register
 from redres.problem import Problem, StepProblem
 from redres.result import Result, Status, StepRecord
-from redres.solvers.self_motion.closed_form import planar_self_motion
+from redres.robots.base import FloatArray
+from redres.solvers.self_motion.closed_form import SelfMotion, planar_self_motion
 from redres.solvers.self_motion.dynamic_programming import PathOutcome, solve_path
+from redres.solvers.self_motion.grid import points_per_joint
 from redres.solvers.self_motion.options import DynamicProgrammingOptions, SelfMotionOptions
 from redres.solvers.self_motion.samples import PoseSampler, infeasible_outcome
 from redres.solvers.self_motion.sequential import SelfMotionStepSolver
@@ -48,15 +50,20 @@ def run_dynamic_programming(
     """
     motion = planar_self_motion(problem.robot, "dynamic_programming")
     start = time.perf_counter()
-    path = solve_path(problem, motion, options, options.samples)
+    seed = _sequential_seed(problem, motion, options, settings) if motion.redundancy > 1 else None
+    path = solve_path(problem, motion, options, options.samples, seed)
     info: dict[str, Any] = {"resolution": _resolution(path, options), "total": path.total}
     info["grid_total"] = path.grid_total
     evaluations = path.evaluations
-    if options.check_halved:
-        halved = solve_path(problem, motion, options, max(4, options.samples // 2))
+    half = max(4, options.samples // 2)
+    r = motion.redundancy
+    if options.check_halved and points_per_joint(r, half) != points_per_joint(r, options.samples):
+        halved = solve_path(problem, motion, options, half, seed)
         evaluations += halved.evaluations
         info["halved"] = {"resolution": _resolution(halved, options), "total": halved.total}
         info["halved"]["grid_total"] = halved.grid_total
+    elif options.check_halved:
+        info["halved"] = "same grid: too few samples per joint to halve"
     records = _records(problem, path, options, (time.perf_counter() - start) / problem.n_poses)
     failed = next((r.pose for r in records if not r.met), None)
     status = Status.SUCCESS if failed is None else Status.INFEASIBLE
@@ -75,6 +82,24 @@ def run_dynamic_programming(
     )
 
 
+def _sequential_seed(
+    problem: Problem, motion: SelfMotion, options: DynamicProgrammingOptions, settings: RunSettings
+) -> FloatArray | None:
+    """The exact sequential optimum's path, a candidate start for r ≥ 2 (coarse grids).
+
+    With it the global method is never worse than the sequential one.
+    """
+    if not options.sequential_seed:
+        return None
+    solver = SelfMotionStepSolver(
+        motion,
+        SelfMotionOptions(use_step_box=options.use_step_box),
+        np.random.default_rng(settings.seed),
+    )
+    result = solve_sequential(problem, solver, "self_motion", use_box=options.use_step_box)
+    return result.trajectory[1:] if result.success else None
+
+
 def _resolution(path: PathOutcome, options: DynamicProgrammingOptions) -> dict[str, Any]:
     return {
         "samples_per_pose": path.states_per_pose,
@@ -83,6 +108,7 @@ def _resolution(path: PathOutcome, options: DynamicProgrammingOptions) -> dict[s
         "band_deg": path.band,
         "tube_levels": path.levels,
         "lp_iterations": path.lp_iterations,
+        "refined_from": "sequential optimum" if path.seeded else "graph search",
     }
 
 
@@ -122,7 +148,7 @@ def _unreachable(
     motion = planar_self_motion(problem.robot, "dynamic_programming")
     sampler = PoseSampler(motion, problem, step.target, step.q_prev, step.lower, step.upper)
     r = motion.redundancy
-    per_joint = options.samples if r == 1 else max(4, round(options.samples ** (1.0 / r)))
+    per_joint = points_per_joint(r, options.samples)
     axes = [step.q_prev[j] + np.linspace(-np.pi, np.pi, per_joint) for j in range(r)]
     params = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, r)
     samples = sampler.both_branches(params)

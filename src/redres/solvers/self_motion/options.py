@@ -33,9 +33,10 @@ class SelfMotionOptions:
         zoom_points: points per refinement level of :func:`~.zoom.zoom_minimize` (odd); each
             level shrinks the bracket by (zoom_points − 1)/2.
         tolerance: refinement stops once the bracket half-width is below it [rad].
-        random_samples: r ≥ 2: number of seeded uniform samples of the r redundant joints over
-            their range (the previous configuration's values are added), from which the
-            ``candidates`` best are refined with Nelder-Mead.
+        random_samples: r ≥ 2: number of seeded uniform samples of the r redundant joints in
+            the pruned box around the previous configuration (whose own values are added),
+            from which the ``candidates`` best are refined with Nelder-Mead.
+        max_evaluations: r ≥ 2: most cost evaluations of each Nelder-Mead run.
         tie_break: secondary cost among configurations of equal step cost (the 1-norm cost is
             exactly flat along the self-motion wherever all joints move the same way):
             ``"redundant_joints"`` the least motion of the redundant joints, ``"euclidean"``
@@ -51,6 +52,7 @@ class SelfMotionOptions:
     zoom_points: int = 65
     tolerance: float = 1e-9
     random_samples: int = 4096
+    max_evaluations: int = 1000
     tie_break: TieBreak = "redundant_joints"
     use_step_box: bool = False
 
@@ -84,6 +86,9 @@ class DynamicProgrammingOptions:
         tolerance: the refinements stop once the trust radius or the spacing is below it [rad].
         check_halved: also solve with half the samples (same band) and report that total in
             ``Result.info`` as convergence evidence.
+        sequential_seed: r ≥ 2 only (coarse grids): also solve sequentially (``self_motion``)
+            and refine that path instead when it is cheaper, so the result is never worse
+            than the sequential optimum. With r = 1 the charts make this unnecessary.
         use_step_box: impose the per-step box |q_i − q_(i−1)| ≤ step_bounds on every transition.
     """
 
@@ -95,6 +100,7 @@ class DynamicProgrammingOptions:
     refine_width: int = 2
     tolerance: float = 1e-10
     check_halved: bool = True
+    sequential_seed: bool = True
     use_step_box: bool = False
 
     def __post_init__(self) -> None:

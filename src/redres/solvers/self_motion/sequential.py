@@ -11,15 +11,23 @@ over the whole self-motion set :math:`\mathcal{S}_i` (both elbow branches, every
 redundant joints), with the task met exactly rather than within the tolerance.
 
 * r = 1: the redundant joint is sampled on a grid of ``samples`` points over one turn centred on
-  :math:`q_{i-1,1}` (or over its bounds), both branches evaluated in one vectorised call; the
-  ``candidates`` best grid local minima are refined together by
+  :math:`q_{i-1,1}` (or over its bounds), both branches evaluated in one vectorised call. Since
+  :math:`\|\Delta q\|_p \ge |\Delta q_1|`, nothing farther than the best cost c found can beat
+  it, so the scan starts on ±``window`` and widens only until c ≤ window: the same answer as
+  scanning the whole turn, for a fraction of the samples. The ``candidates`` best grid local
+  minima are refined together by
   :func:`~redres.solvers.self_motion.zoom.zoom_minimize` to ``tolerance``. This is the global
   optimum up to the tolerance provided no basin of the cost is narrower than the grid spacing
   (a basin narrower than 2π/samples can be missed; the answer is never worse than the grid).
-* r ≥ 2: ``random_samples`` seeded uniform samples of the redundant joints over their range (plus
-  :math:`q_{i-1}`'s own values); the ``candidates`` best feasible ones are refined with
-  Nelder-Mead (infeasible points cost ∞). The answer is never worse than the best sample and is
-  a local optimum, but global optimality is not certified.
+* r ≥ 2: ``random_samples`` seeded uniform samples of the redundant joints (plus
+  :math:`q_{i-1}`'s own values) in a box around :math:`q_{i-1}` that the same pruning bound
+  proves sufficient (:math:`|\Delta q_j| \le \|\Delta q\|_p`: the box is widened until its
+  half-width exceeds the best cost found, up to a whole turn); the ``candidates`` best are
+  refined by :func:`~redres.solvers.self_motion.vertex.vertex_descent` (1-norm: Gauss-Newton
+  through the vertices where joints stop, vectorised) or Nelder-Mead (other norms; scipy,
+  infeasible points cost ∞, at most ``max_evaluations`` each). The answer is never worse than
+  the best sample, but with r dimensions sampled randomly a narrow basin can be missed and a
+  local method can stop short at a constraint boundary: global optimality is not certified.
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ from redres.robots.base import FloatArray
 from redres.solvers.self_motion.closed_form import TWO_PI, SelfMotion
 from redres.solvers.self_motion.options import SelfMotionOptions
 from redres.solvers.self_motion.samples import PoseSampler, infeasible_outcome
+from redres.solvers.self_motion.vertex import vertex_descent
 from redres.solvers.self_motion.zoom import zoom_minimize
 from redres.strategy import StepOutcome
 
@@ -125,38 +134,79 @@ class SelfMotionStepSolver:
         opts = self.options
         r = self.motion.redundancy
         ref = sampler.reference[:r]
-        lo = np.maximum(sampler.lower[:r], ref - np.pi)
-        hi = np.minimum(sampler.upper[:r], ref + np.pi)
-        params = self.rng.uniform(lo, hi, size=(opts.random_samples, r))
-        params = np.vstack([np.clip(ref, lo, hi), params])
-        samples = sampler.both_branches(params)
-        evaluations = samples.cost.size
+        # The same pruning bound as for r = 1, per parameter joint: |dq_j| <= ||dq||_p, so a
+        # box of half-width c around q_prev's parameters holds everything that can beat c.
+        window, evaluations = opts.window, 0
+        while True:
+            half = min(window, np.pi)
+            lo = np.maximum(sampler.lower[:r], ref - half)
+            hi = np.minimum(sampler.upper[:r], ref + half)
+            params = np.vstack([np.clip(ref, lo, hi), self._scattered(ref, lo, hi, half)])
+            samples = sampler.both_branches(params)
+            evaluations += samples.cost.size
+            best = float(np.min(samples.cost))
+            if window >= np.pi or best <= window:
+                break
+            window = max(best, 2.0 * window) if np.isfinite(best) else 2.0 * window
         if not np.any(samples.feasible):
             return infeasible_outcome(sampler, samples, evaluations)
         flat = samples.cost.ravel()
         order = np.argsort(flat, kind="stable")[: opts.candidates]
         order = order[np.isfinite(flat[order])]
-        # Simplex edge: the typical sample spacing in r dimensions.
-        edge = float(np.min(hi - lo)) / opts.random_samples ** (1.0 / r)
-        # The best sample itself is the fallback: the refinement only ever improves on it.
+        branch = order % 2
+        if sampler.problem.norm == 1:
+            return self._vertex(sampler, params[order // 2], branch, evaluations)
+        # Nelder-Mead for the other norms (scalar calls, so slower).
+        edge = float(np.max(hi - lo)) / opts.random_samples ** (1.0 / r)
         first = np.unravel_index(int(order[0]), samples.cost.shape)
         best_q, best_cost, iterations = samples.q[first], float(flat[order[0]]), 0
         for index in order:
-            start, branch = params[index // 2], np.array(index % 2)
+            start, side = params[index // 2], np.array(index % 2)
 
-            def fun(s: FloatArray, branch: np.ndarray = branch) -> float:
-                return float(sampler.one_branch(s, branch).cost)
+            def fun(s: FloatArray, side: np.ndarray = side) -> float:
+                return float(sampler.one_branch(s, side).cost)
 
-            simplex = start + np.vstack([np.zeros(r), edge * np.eye(r)])
             found = minimize(
                 fun,
                 start,
                 method="Nelder-Mead",
-                options={"initial_simplex": simplex, "xatol": opts.tolerance, "fatol": 1e-14},
+                options={
+                    "initial_simplex": start + np.vstack([np.zeros(r), edge * np.eye(r)]),
+                    "xatol": opts.tolerance,
+                    "fatol": 1e-12,
+                    "maxfev": opts.max_evaluations,
+                },
             )
             evaluations += int(found.nfev)
             iterations += int(found.nit)
-            candidate = sampler.one_branch(found.x, branch)
+            candidate = sampler.one_branch(found.x, side)
             if bool(candidate.feasible) and float(candidate.cost) < best_cost:
                 best_q, best_cost = candidate.q, float(candidate.cost)
         return StepOutcome(best_q, evaluations, iterations)
+
+    def _scattered(
+        self, ref: FloatArray, lo: FloatArray, hi: FloatArray, half: float
+    ) -> FloatArray:
+        """Seeded samples of the box, half uniform and half at log-uniform distances from
+        ``ref`` (1 to 1/1000 of the half-width): optimal steps are mostly small, and a feasible
+        sliver of the self-motion near q_prev is easily missed by uniform samples in r ≥ 2
+        dimensions."""
+        count, r = self.options.random_samples, ref.size
+        uniform = self.rng.uniform(lo, hi, size=(count - count // 2, r))
+        scale = half * 10.0 ** (-3.0 * self.rng.random((count // 2, 1)))
+        near = ref + scale * self.rng.uniform(-1.0, 1.0, size=(count // 2, r))
+        return np.vstack([uniform, np.clip(near, lo, hi)])
+
+    def _vertex(
+        self, sampler: PoseSampler, starts: FloatArray, branch: np.ndarray, evaluations: int
+    ) -> StepOutcome:
+        def evaluate(x: FloatArray, rows: np.ndarray) -> tuple[FloatArray, FloatArray]:
+            samples = sampler.one_branch(x, branch[rows][:, None])
+            return samples.q, samples.cost
+
+        x, value, count, iterations = vertex_descent(
+            evaluate, sampler.reference, starts, self.options.tolerance
+        )
+        pick = int(np.argmin(value))
+        final = sampler.one_branch(x[pick : pick + 1], branch[pick : pick + 1])
+        return StepOutcome(final.q[0], evaluations + count, iterations)

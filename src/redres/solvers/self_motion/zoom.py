@@ -66,3 +66,52 @@ def zoom_minimize(
         h *= 2.0 / (points - 1)
         levels += 1
     return x, best, evaluations, levels
+
+
+def coordinate_zoom_minimize(
+    cost: Callable[[FloatArray, np.ndarray], FloatArray],
+    centers: FloatArray,
+    half_width: float,
+    tolerance: float,
+    points: int = 33,
+    shrink: float = 0.25,
+) -> tuple[FloatArray, FloatArray, int, int]:
+    """:func:`zoom_minimize` for r parameters: one coordinate after the other at each level.
+
+    Each level samples P points along each axis in turn (all brackets in one call per axis) and
+    moves to the best; the half-width then shrinks by ``shrink`` only (not to one spacing),
+    since the best value along one axis moves when the others do. Like any coordinate method
+    it can stop at a kink of the cost that no axis descends from; it never returns a point
+    worse than its start.
+
+    Args:
+        cost: ``cost(x, rows)`` for points ``x`` ``(b, P, r)`` of brackets ``rows`` ``(b,)``.
+        centers: ``(b, r)`` feasible starting points.
+        half_width: initial half-width [rad].
+        tolerance: stop once the half-width is below it [rad].
+        points: P per axis (odd, ≥ 3).
+        shrink: factor applied to the half-width after each level.
+
+    Returns:
+        The best points ``(b, r)``, their costs ``(b,)``, evaluations and levels.
+    """
+    points = max(3, points | 1)
+    x = np.asarray(centers, dtype=float).copy()
+    rows = np.arange(x.shape[0])
+    best = cost(x[:, None, :], rows)[:, 0]
+    grid = np.linspace(-1.0, 1.0, points)
+    h, evaluations, levels = float(half_width), x.shape[0], 0
+    while h > tolerance and x.size:
+        for axis in range(x.shape[1]):
+            trial = np.repeat(x[:, None, :], points, axis=1)
+            trial[:, :, axis] += h * grid
+            values = cost(trial, rows)
+            evaluations += values.size
+            pick = np.argmin(values, axis=1)
+            value = values[rows, pick]
+            better = value < best
+            x = np.where(better[:, None], trial[rows, pick], x)
+            best = np.where(better, value, best)
+        h *= shrink
+        levels += 1
+    return x, best, evaluations, levels
