@@ -34,6 +34,7 @@ configuration (the previous pose's joints).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -152,53 +153,57 @@ class SelfMotion:
         s = np.asarray(params, dtype=float)
         pose = np.asarray(pose, dtype=float)
         fixed = {j: s[..., k] for k, j in enumerate(self.fixed_joints)}
-        zero = np.zeros(np.broadcast_shapes(s.shape[:-1], pose.shape[:-1]))
-        # Loops run over joints, never over samples: every array holds all samples.
-        angle, px, py = zero, zero + base[0], zero + base[1]
+        # Loops run over joints, never over samples; terms that are constants (no fixed joint
+        # involved) stay scalars, which keeps the default chart as cheap as a 2-link solve.
+        angle: Any = 0.0
+        px: Any = base[0]
+        py: Any = base[1]
         for k in range(a):
             angle = angle + fixed[k]
             px, py = px + lengths[k] * np.cos(angle), py + lengths[k] * np.sin(angle)
         before_a = angle
-        w1x, w1y, inner_ab = self._rigid(a, b, fixed, zero)
-        w2x, w2y, inner_bc = self._rigid(b, c, fixed, zero)
-        after_c = zero
+        rho1, psi1, inner_ab = self._rigid(a, b, fixed)
+        rho2, psi2, inner_bc = self._rigid(b, c, fixed)
+        alpha_c: Any = pose[..., 2]
         for j in range(c + 1, n):
-            after_c = after_c + fixed[j]
-        alpha_c = pose[..., 2] - after_c
-        tx, ty, angle = zero, zero, alpha_c
-        for k in range(c, n):
-            if k > c:
-                angle = angle + fixed[k]
+            alpha_c = alpha_c - fixed[j]
+        angle = alpha_c
+        tx, ty = lengths[c] * np.cos(angle), lengths[c] * np.sin(angle)
+        for k in range(c + 1, n):
+            angle = angle + fixed[k]
             tx, ty = tx + lengths[k] * np.cos(angle), ty + lengths[k] * np.sin(angle)
         dx = pose[..., 0] - tx - px
         dy = pose[..., 1] - ty - py
-        rho1, rho2 = np.hypot(w1x, w1y), np.hypot(w2x, w2y)
         cos_theta = (dx * dx + dy * dy - rho1 * rho1 - rho2 * rho2) / (2.0 * rho1 * rho2)
         reachable = np.abs(cos_theta) <= 1.0
         theta = sign * np.arccos(np.clip(cos_theta, -1.0, 1.0))
         big_a = np.arctan2(dy, dx) - np.arctan2(rho2 * np.sin(theta), rho1 + rho2 * np.cos(theta))
-        alpha_a = big_a - np.arctan2(w1y, w1x)
-        alpha_b = big_a + theta - np.arctan2(w2y, w2x)
+        alpha_a = big_a - psi1
+        alpha_b = big_a + theta - psi2
         solved = {
             a: alpha_a - before_a,
             b: alpha_b - alpha_a - inner_ab,
             c: alpha_c - alpha_b - inner_bc,
         }
-        shape = np.broadcast_shapes(*(v.shape for v in solved.values()))
-        columns = [np.broadcast_to(solved[j] if j in solved else fixed[j], shape) for j in range(n)]
-        return np.stack(columns, axis=-1), np.broadcast_to(reachable, shape)
+        shape = np.broadcast_shapes(*(np.shape(v) for v in (*solved.values(), s[..., 0])))
+        q = np.empty(shape + (n,))
+        for j in range(n):
+            q[..., j] = solved[j] if j in solved else fixed[j]
+        return q, np.broadcast_to(reachable, shape)
 
-    def _rigid(
-        self, first: int, stop: int, fixed: dict[int, FloatArray], zero: FloatArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Links first..stop−1 as one rigid body: W (x, y) in the frame of link ``first``, and
-        the sum of the fixed joints between (first < j < stop)."""
+    def _rigid(self, first: int, stop: int, fixed: dict[int, FloatArray]) -> tuple[Any, Any, Any]:
+        """Links first..stop−1 as one rigid body: its length ρ and angle ψ in the frame of link
+        ``first``, and the sum of the fixed joints between (first < j < stop)."""
         lengths = self.robot.link_lengths
-        wx, wy, angle = zero + lengths[first], zero, zero
+        if stop == first + 1:  # a single link: constants
+            return float(lengths[first]), 0.0, 0.0
+        wx: Any = lengths[first]
+        wy: Any = 0.0
+        angle: Any = 0.0
         for k in range(first + 1, stop):
             angle = angle + fixed[k]
             wx, wy = wx + lengths[k] * np.cos(angle), wy + lengths[k] * np.sin(angle)
-        return wx, wy, angle
+        return np.hypot(wx, wy), np.arctan2(wy, wx), angle
 
 
 def planar_self_motion(robot: Robot, method: str) -> SelfMotion:

@@ -119,16 +119,21 @@ class SelfMotionStepSolver:
             return infeasible_outcome(sampler, samples, evaluations)
         k, branch = grid_local_minima(samples.cost, periodic and window >= np.pi, opts.candidates)
 
-        def cost(x: FloatArray, rows: np.ndarray) -> FloatArray:
-            return sampler.one_branch(x[..., None], branch[rows][:, None]).cost
+        def cost(x: FloatArray, rows: np.ndarray) -> tuple[FloatArray, FloatArray]:
+            found = sampler.one_branch(x[..., None], branch[rows][:, None])
+            return found.cost, found.q
 
         spacing = (hi - lo) / (opts.samples - 1) if not periodic else TWO_PI / opts.samples
-        x, value, count, levels = zoom_minimize(
-            cost, near[k], spacing, opts.tolerance, opts.zoom_points
+        _, value, q, count, levels = zoom_minimize(
+            cost,
+            near[k],
+            samples.cost[k, branch],
+            samples.q[k, branch],
+            spacing,
+            opts.tolerance,
+            opts.zoom_points,
         )
-        pick = int(np.argmin(value))
-        final = sampler.one_branch(x[pick : pick + 1, None], branch[pick : pick + 1])
-        return StepOutcome(final.q[0], evaluations + count, levels)
+        return StepOutcome(q[int(np.argmin(value))], evaluations + count, levels)
 
     def _solve_random(self, sampler: PoseSampler) -> StepOutcome:
         opts = self.options

@@ -21,48 +21,55 @@ import numpy as np
 
 from redres.robots.base import FloatArray
 
-CostFn = Callable[[FloatArray, np.ndarray], FloatArray]
-"""``cost(x, rows)``: cost of points ``x`` ``(b, P)`` of brackets ``rows`` ``(b,)``, inf if
-infeasible."""
+CostFn = Callable[[FloatArray, np.ndarray], tuple[FloatArray, FloatArray]]
+"""``cost(x, rows)`` for points ``x`` ``(b, P)`` of brackets ``rows`` ``(b,)``: their costs
+``(b, P)`` (inf if infeasible) and what they stand for, ``(b, P, ...)`` (configurations)."""
 
 
 def zoom_minimize(
     cost: CostFn,
     centers: FloatArray,
+    values: FloatArray,
+    payload: FloatArray,
     half_width: float,
     tolerance: float,
     points: int = 33,
-) -> tuple[FloatArray, FloatArray, int, int]:
+) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
     """Refine the brackets ``centers ± half_width`` of a scalar parameter.
 
     Args:
         cost: vectorised cost (``CostFn``); ``inf`` marks infeasible points.
-        centers: ``(b,)`` bracket centres, each feasible (finite cost).
+        centers: ``(b,)`` bracket centres, each feasible.
+        values: ``(b,)`` their (finite) costs, already known from the scan.
+        payload: ``(b, ...)`` what they stand for (returned for the points kept).
         half_width: initial half-width h (typically one grid spacing).
         tolerance: stop once the half-width is below it (the parameter's tolerance).
         points: P, odd and ≥ 3.
 
     Returns:
-        The best points ``(b,)``, their costs ``(b,)``, the number of cost evaluations (points)
-        and the number of levels.
+        The best points ``(b,)``, their costs ``(b,)`` and payloads, the number of cost
+        evaluations (points) and the number of levels.
     """
     points = max(3, points | 1)
     rows = np.arange(centers.shape[0])
     x = np.asarray(centers, dtype=float).copy()
-    best = cost(x[:, None], rows)[:, 0]
+    best = np.asarray(values, dtype=float).copy()
+    kept = np.asarray(payload).copy()
     grid = np.linspace(-1.0, 1.0, points)
     h = float(half_width)
-    evaluations = x.size
-    levels = 0
+    evaluations = levels = 0
     while h > tolerance and x.size:
         trial = x[:, None] + h * grid
-        values = cost(trial, rows)
-        evaluations += values.size
-        pick = np.argmin(values, axis=1)
-        value = values[rows, pick]
+        found, stands_for = cost(trial, rows)
+        evaluations += found.size
+        pick = np.argmin(found, axis=1)
+        value = found[rows, pick]
         better = value < best
         x = np.where(better, trial[rows, pick], x)
+        kept = np.where(
+            better.reshape((-1,) + (1,) * (kept.ndim - 1)), stands_for[rows, pick], kept
+        )
         best = np.where(better, value, best)
         h *= 2.0 / (points - 1)
         levels += 1
-    return x, best, evaluations, levels
+    return x, best, kept, evaluations, levels
