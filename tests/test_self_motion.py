@@ -187,3 +187,21 @@ def test_paper_circle_from_the_files(tmp_path: Path, paper_scenario: redres.Scen
     assert total <= 12.97
     summary = json.loads((out / "summary.json").read_text())
     assert summary["verified"] and summary["total_displacement_l1"] == pytest.approx(total)
+
+
+def test_pose_at_full_reach_is_met() -> None:
+    # The arm stretched: cos θ rounds to 1 + 1e-16 and the self-motion is a single point.
+    lengths, q0 = [0.25, 0.25, 0.09375, 0.25], np.array([0.5, 0.0, 0.0, 0.0])
+    pose = redres.PlanarRobot(np.array(lengths)).end_effector_pose(q0).tolist()
+    text = (
+        f'name = "stretched"\n[robot]\nlink_lengths = {lengths}\n'
+        f'initial_joints = {q0.tolist()}\n[path]\nkind = "poses"\nposes = {[pose] * 3}\n'
+        "[tolerance]\nposition = 0.001\norientation_deg = 0.1\n"
+        "[solver]\nstep_bounds_deg = [5.0, 5.0, 5.0, 5.0]\n"
+    )
+    scenario = redres.parse_scenario(text)
+    for method in ("self_motion", "dynamic_programming"):
+        result = redres.resolve(redres.build_problem(scenario), method)
+        assert result.success, (method, result.message)
+        check = redres.verify_trajectory(scenario, result.trajectory, check_box=False)
+        assert check.ok and check.max_position_error_m < 1e-9

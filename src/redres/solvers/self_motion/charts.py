@@ -57,6 +57,8 @@ class ChartStates:
 
     def _window(self, i: int, band: float, n_states: int) -> np.ndarray:
         prev = np.flatnonzero(self.feasible[i - 1])
+        if prev.size == 0:  # nothing to come from: the search stops at pose i anyway
+            return np.full((n_states, 1), n_states)
         order = np.argsort(self.key[i - 1, prev], kind="stable")
         keys, index = self.key[i - 1, prev][order], prev[order]
         if self.periodic:
@@ -69,7 +71,7 @@ class ChartStates:
         width = int(np.max(hi - lo, initial=0))
         slots = lo[:, None] + np.arange(max(width, 1))
         valid = slots < hi[:, None]
-        return np.where(valid, index[np.minimum(slots, max(index.size - 1, 0))], n_states)
+        return np.where(valid, index[np.minimum(slots, index.size - 1)], n_states)
 
 
 def chart_states(
