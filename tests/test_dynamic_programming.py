@@ -187,3 +187,20 @@ def test_paper_circle_from_the_files(tmp_path: Path, paper_scenario: redres.Scen
     assert info["total"] == pytest.approx(totals["dynamic_programming"], abs=1e-9)
     # Convergence: half the samples refine to the same total.
     assert abs(info["halved"]["total"] - info["total"]) < 1e-6
+
+
+@pytest.mark.parametrize("norm", ["2", '"inf"'])
+def test_other_norms_never_worse_than_sequential(norm: str) -> None:
+    text = paper_text(30).replace("norm = 1 ", f"norm = {norm} ")
+    scenario = redres.parse_scenario(text)
+    problem = redres.build_problem(scenario)
+    assert problem.norm == (2 if norm == "2" else "inf")
+    totals = {}
+    for method in ("self_motion", "dynamic_programming"):
+        result = redres.resolve(problem, method, {"check_halved": False} if "dyn" in method else {})
+        assert result.success, result.message
+        assert redres.verify_trajectory(scenario, result.trajectory, check_box=False).ok
+        steps = np.diff(result.trajectory, axis=0)
+        per_step = np.linalg.norm(steps, axis=1) if norm == "2" else np.max(np.abs(steps), axis=1)
+        totals[method] = float(np.sum(per_step))
+    assert totals["dynamic_programming"] <= totals["self_motion"] + 1e-9

@@ -26,9 +26,11 @@ with :math:`q_0` the initial joints. It is solved in two stages.
 What this guarantees: the optimum over the sampled paths within the band, then a local
 optimum of the continuous problem around it. The sampled optimum is only as good as the grid:
 ``Result.info`` reports the total found with half the samples, and on ``paper-circle`` both
-resolutions refine to the same path (README). With r ≥ 2 the product grid has only
-⌊samples^(1/r)⌉ values per joint, so the graph search is coarse and the result is a good
-local optimum, not a certified global one.
+resolutions refine to the same path (README). The sequential optimum's path is a candidate
+start as well (``sequential_seed``), so the result is never worse than ``self_motion``'s; that
+matters with r ≥ 2, where the product grid has only ⌊samples^(1/r)⌉ values per joint, and for
+the ∞-norm, whose refinement from the graph search's path can stop at a worse local optimum.
+There the result is a good local optimum, not a certified global one.
 """
 
 from __future__ import annotations
@@ -116,7 +118,7 @@ def solve_path(
         options: the method's options.
         samples: grid points per turn.
         seed_path: ``(N, n)`` a feasible path (the sequential optimum) refined instead of the
-            graph search's when it is cheaper (r ≥ 2, where the grid is coarse).
+            graph search's when it is cheaper.
     """
     start = np.asarray(problem.initial_joints, dtype=float)
     limits = problem.robot.joint_limits

@@ -50,7 +50,7 @@ def run_dynamic_programming(
     """
     motion = planar_self_motion(problem.robot, "dynamic_programming")
     start = time.perf_counter()
-    seed = _sequential_seed(problem, motion, options, settings) if motion.redundancy > 1 else None
+    seed = _sequential_seed(problem, motion, options, settings)
     path = solve_path(problem, motion, options, options.samples, seed)
     info: dict[str, Any] = {"resolution": _resolution(path, options), "total": path.total}
     info["grid_total"] = path.grid_total
@@ -85,9 +85,10 @@ def run_dynamic_programming(
 def _sequential_seed(
     problem: Problem, motion: SelfMotion, options: DynamicProgrammingOptions, settings: RunSettings
 ) -> FloatArray | None:
-    """The exact sequential optimum's path, a candidate start for r ≥ 2 (coarse grids).
+    """The exact sequential optimum's path, a candidate start for the refinement.
 
-    With it the global method is never worse than the sequential one.
+    With it the global method is never worse than the sequential one: with r ≥ 2 the grid is
+    coarse, and for the ∞-norm the graph search's path can refine to a worse local optimum.
     """
     if not options.sequential_seed:
         return None

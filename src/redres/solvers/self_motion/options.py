@@ -86,9 +86,10 @@ class DynamicProgrammingOptions:
         tolerance: the refinements stop once the trust radius or the spacing is below it [rad].
         check_halved: also solve with half the samples (same band) and report that total in
             ``Result.info`` as convergence evidence.
-        sequential_seed: r ≥ 2 only (coarse grids): also solve sequentially (``self_motion``)
-            and refine that path instead when it is cheaper, so the result is never worse
-            than the sequential optimum. With r = 1 the charts make this unnecessary.
+        sequential_seed: also solve sequentially (``self_motion``) and refine that path instead
+            of the graph search's when it is cheaper, so the result is never worse than the
+            sequential optimum (it matters with r ≥ 2, where the grid is coarse, and for the
+            ∞-norm; on ``paper-circle`` with the 1-norm the graph search's path is cheaper).
         use_step_box: impose the per-step box |q_i − q_(i−1)| ≤ step_bounds on every transition.
     """
 
