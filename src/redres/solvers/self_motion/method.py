@@ -50,11 +50,11 @@ def run_dynamic_programming(
     """
     motion = planar_self_motion(problem.robot, "dynamic_programming")
     start = time.perf_counter()
-    seed = _sequential_seed(problem, motion, options, settings)
+    seed, seed_evaluations = _sequential_seed(problem, motion, options, settings)
     path = solve_path(problem, motion, options, options.samples, seed)
     info: dict[str, Any] = {"resolution": _resolution(path, options), "total": path.total}
     info["grid_total"] = path.grid_total
-    evaluations = path.evaluations
+    evaluations = path.evaluations + seed_evaluations
     half = max(4, options.samples // 2)
     r = motion.redundancy
     if options.check_halved and points_per_joint(r, half) != points_per_joint(r, options.samples):
@@ -84,21 +84,22 @@ def run_dynamic_programming(
 
 def _sequential_seed(
     problem: Problem, motion: SelfMotion, options: DynamicProgrammingOptions, settings: RunSettings
-) -> FloatArray | None:
-    """The exact sequential optimum's path, a candidate start for the refinement.
+) -> tuple[FloatArray | None, int]:
+    """The exact sequential optimum's path (``None`` if it fails), a candidate start for the
+    refinement, and the evaluations it took.
 
     With it the global method is never worse than the sequential one: with r ≥ 2 the grid is
     coarse, and for the ∞-norm the graph search's path can refine to a worse local optimum.
     """
     if not options.sequential_seed:
-        return None
+        return None, 0
     solver = SelfMotionStepSolver(
         motion,
         SelfMotionOptions(use_step_box=options.use_step_box),
         np.random.default_rng(settings.seed),
     )
     result = solve_sequential(problem, solver, "self_motion", use_box=options.use_step_box)
-    return result.trajectory[1:] if result.success else None
+    return (result.trajectory[1:] if result.success else None), result.function_evaluations
 
 
 def _resolution(path: PathOutcome, options: DynamicProgrammingOptions) -> dict[str, Any]:
