@@ -70,6 +70,27 @@ def _dist_segment_circle(
     return _dist_point_circle((a[0] + t * abx, a[1] + t * aby), c, r)
 
 
+def check_step_box(
+    trajectory: np.ndarray, bounds: tuple[float, ...] | None
+) -> tuple[float, list[str]]:
+    """Largest |Δq_j| / Δθ_j over the steps, and a line per violation (the first five).
+
+    Args:
+        trajectory: joint rows ``(k + 1, n)`` [rad].
+        bounds: per-step half-widths Δθ [rad], or ``None`` (no box: ratio 0, no failures).
+    """
+    if bounds is None or trajectory.shape[0] < 2:
+        return 0.0, []
+    steps = np.abs(np.diff(trajectory, axis=0))
+    limit = np.asarray(bounds, dtype=float)
+    failures = [
+        f"step {i + 1}: joint {j + 1} moved {math.degrees(steps[i, j]):.3g} deg > "
+        f"{math.degrees(bounds[j]):g} deg"
+        for i, j in np.argwhere(steps > limit + SLACK)[:5]
+    ]
+    return float(np.max(steps / limit)), failures
+
+
 def verify_trajectory(
     scenario: Scenario,
     trajectory: np.ndarray,
@@ -151,19 +172,9 @@ def verify_trajectory(
                     failures.append(
                         f"pose {i}: joint {j + 1} = {q[j]:.4g} rad outside [{lo}, {hi}]"
                     )
-    ratio = 0.0
-    bounds = scenario.solver.step_bounds
-    if bounds is not None and traj.shape[0] > 1:
-        steps = np.abs(np.diff(traj, axis=0))
-        ratios = steps / np.asarray(bounds)
-        ratio = float(np.max(ratios))
-        if check_box:
-            bad = np.argwhere(steps > np.asarray(bounds) + SLACK)
-            for i, j in bad[:5]:
-                failures.append(
-                    f"step {i + 1}: joint {j + 1} moved {math.degrees(steps[i, j]):.3g} deg > "
-                    f"{math.degrees(bounds[j]):g} deg"
-                )
+    ratio, box_failures = check_step_box(traj, scenario.solver.step_bounds)
+    if check_box:
+        failures.extend(box_failures)
     return Verification(
         ok=not failures,
         poses_checked=poses,

@@ -17,7 +17,7 @@ import numpy as np
 from redres.errors import MissingExtraError
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
 from redres.spatial.scenario import SpatialScenario
-from redres.verify import SLACK, Verification
+from redres.verify import SLACK, Verification, check_step_box
 
 Vec = tuple[float, float, float]
 
@@ -257,17 +257,9 @@ def verify_spatial_trajectory(
                     f"pose {i}: joint {joint.name} = {q[j]:.4g} outside "
                     f"[{limit.lower}, {limit.upper}]"
                 )
-    ratio = 0.0
-    bounds = scenario.solver.step_bounds
-    if bounds is not None and traj.shape[0] > 1:
-        steps = np.abs(np.diff(traj, axis=0))
-        ratio = float(np.max(steps / np.asarray(bounds)))
-        if check_box:
-            for i, j in np.argwhere(steps > np.asarray(bounds) + SLACK)[:5]:
-                failures.append(
-                    f"step {i + 1}: joint {j + 1} moved {math.degrees(steps[i, j]):.3g} deg > "
-                    f"{math.degrees(bounds[j]):g} deg"
-                )
+    ratio, box_failures = check_step_box(traj, scenario.solver.step_bounds)
+    if check_box:
+        failures.extend(box_failures)
     return Verification(
         ok=not failures,
         poses_checked=poses,
