@@ -7,9 +7,11 @@ wrist point, the two elbow branches of the remaining two-link subchain, and
 so the task is met exactly and the search dimension drops from n to r (from 4 to 1 on
 ``paper-circle``). Each pose is searched on both elbow branches from the previous pose's
 joints, with the same augmented Lagrangian pattern search as ``pattern_search``; the cheaper
-feasible branch wins. The constraints are the clearance, the reach of the subchain
-(:math:`|\cos\theta| \le 1`) and, when ``use_step_box`` is set, the per-step box on the three
-completed joints (the box on the first r joints is a bound).
+feasible branch wins (the other branch is skipped when the joint motion needed just to reach
+it exceeds the best step found, a bound that never excludes the optimum). The constraints
+are the clearance, the reach of the subchain (:math:`|\cos\theta| \le 1`) and, when
+``use_step_box`` is set, the per-step box on the three completed joints (the box on the first
+r joints is a bound).
 
 Like ``self_motion``, the per-step box is not imposed by default: with exact tracking it is
 what separates the sequential optimum without the box from the one with it.
@@ -23,7 +25,7 @@ import numpy as np
 
 from redres.errors import UnsupportedRobotError
 from redres.methods import Method, RunSettings, register
-from redres.problem import Problem, StepProblem
+from redres.problem import Problem, StepProblem, wrap_angle
 from redres.result import Result
 from redres.robots.planar import PlanarRobot
 from redres.solvers.pattern_search import planar_kernel as k
@@ -57,8 +59,14 @@ class ReducedStepSolver:
         best_q, best_f, evaluations, iterations = step.q_prev, np.inf, 0, 0
         messages = []
         # The previous pose's elbow branch first: ties keep the arm on it.
-        current = 1 if step.q_prev[r + 1] >= 0 else -1
+        elbow = float(wrap_angle(step.q_prev[r + 1]))
+        current = 1 if elbow >= 0 else -1
+        # Reaching the other branch moves joint n-1 at least to 0 or to ±π, whichever is
+        # nearer: when that alone costs more than the best step found, skip the search.
+        switch_bound = min(abs(elbow), np.pi - abs(elbow))
         for branch in (current, -current):
+            if branch != current and switch_bound > best_f:
+                continue
             data_f, data_i = pack_step(
                 step, reduced=True, branch=branch, use_box=self.options.use_step_box
             )
