@@ -182,9 +182,17 @@ class SerialChain:
     ) -> FloatArray:
         """Jacobian ``(..., k, 3, n)`` [m/rad] of :meth:`link_points` (module docstring)."""
         rot, pos = self.frames(q)
-        n = self.n_joints
         idx = np.asarray(links, dtype=int)
         points = pos[..., idx, :] + (rot[..., idx, :, :] @ np.asarray(local)[..., None])[..., 0]
+        return self.point_jacobian_from_frames(rot, pos, idx, points)
+
+    def point_jacobian_from_frames(
+        self, rot: FloatArray, pos: FloatArray, links: FloatArray, points: FloatArray
+    ) -> FloatArray:
+        """Jacobian ``(..., k, 3, n)`` [m/rad] of world points ``(..., k, 3)`` rigid on frames
+        ``links`` ``(k,)``, from the output of :meth:`frames` (saves a second FK pass)."""
+        n = self.n_joints
+        idx = np.asarray(links, dtype=int)
         z = (rot[..., 1 : n + 1, :, :] @ self.axes[..., None])[..., 0]  # (..., n, 3)
         lever = points[..., :, None, :] - pos[..., None, 1 : n + 1, :]  # (..., k, n, 3)
         zb = np.broadcast_to(z[..., None, :, :], lever.shape)

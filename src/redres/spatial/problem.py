@@ -191,34 +191,74 @@ class SpatialProblem(Problem):
     def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         r"""Clearances ``(c,)`` [m] and their Jacobian ``(c, n)`` [m/rad] at one configuration.
 
-        For capsule c and obstacle o the gradient is :math:`\hat u^\top J(x_c)` with
-        :math:`x_c` the capsule-axis point closest to the obstacle and :math:`\hat u` the unit
-        direction from the obstacle's closest point to it (envelope theorem). The closest pair
-        is found from a fine sampling of the axis against the obstacle's nearest point, which
-        is exact for spheres and accurate to the sampling step for capsules and boxes.
+        Rows are capsule-major, as :meth:`clearances`. For capsule c and obstacle o the
+        gradient is :math:`\hat u^\top J(x_c)` with :math:`x_c = a + t^*(b - a)` the
+        capsule-axis point closest to the obstacle's core and :math:`\hat u` the unit direction
+        from the core's nearest point to it (envelope theorem). :math:`t^*` is closed-form for
+        spheres, :math:`\mathrm{clip}((c - a)\cdot(b - a)/\|b - a\|^2, 0, 1)`; for capsules
+        and boxes the distance from :math:`x(t)` to the (convex) core is convex in t, so
+        :math:`t^*` is bracketed on a 65-point grid and refined by golden-section search.
+        One forward-kinematics pass serves values and Jacobian.
         """
         q = np.asarray(q, dtype=float)
         links, starts, ends, radii = self._capsules()
-        values = self.clearances(q)
         n = self.n_joints
-        if values.size == 0:
-            return values, np.zeros((0, n))
-        grid = np.linspace(0.0, 1.0, 65)
-        rows = []
-        a, b = self.capsule_segments(q)
-        for c in range(links.size):
-            samples = a[c] + grid[:, None] * (b[c] - a[c])
-            for obstacle in self.obstacles:
-                near = _nearest_points(obstacle, samples)
-                gap = np.linalg.norm(samples - near, axis=1)
-                k = int(np.argmin(gap))
-                direction = samples[k] - near[k]
-                norm = np.linalg.norm(direction)
-                unit = direction / norm if norm > 0 else np.zeros(3)
-                local = starts[c] + grid[k] * (ends[c] - starts[c])
-                jac = self.spatial_chain.link_point_jacobian(q, links[c : c + 1], local[None])[0]
-                rows.append(unit @ jac)
-        return values, np.array(rows)
+        if not self.obstacles or radii.size == 0:
+            return np.zeros(0), np.zeros((0, n))
+        chain = self.spatial_chain
+        rot, pos = chain.frames(q)
+        frame_rot, frame_pos = rot[links], pos[links]
+        a = frame_pos + (frame_rot @ starts[:, :, None])[:, :, 0]
+        b = frame_pos + (frame_rot @ ends[:, :, None])[:, :, 0]
+        values = capsule_clearances(a, b, radii, self.obstacles)  # (k, o)
+        points, units = [], []
+        for obstacle in self.obstacles:
+            t = _closest_axis_parameter(obstacle, a, b)
+            x = a + t[:, None] * (b - a)
+            direction = x - _nearest_points(obstacle, x)
+            norm = np.linalg.norm(direction, axis=1, keepdims=True)
+            points.append(x)
+            units.append(np.where(norm > 0.0, direction / np.where(norm > 0, norm, 1.0), 0.0))
+        x_all = np.stack(points, axis=1)  # (k, o, 3)
+        u_all = np.stack(units, axis=1)
+        n_obs = len(self.obstacles)
+        jac = chain.point_jacobian_from_frames(
+            rot, pos, np.repeat(links, n_obs), x_all.reshape(-1, 3)
+        )  # (k*o, 3, n)
+        rows = np.einsum("kd,kdn->kn", u_all.reshape(-1, 3), jac)
+        return values.reshape(-1), rows
+
+
+def _closest_axis_parameter(obstacle: Obstacle, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Fraction ``t* (k,)`` of the point of each segment [a, b] closest to the obstacle's core."""
+    ab = b - a
+    length2 = np.sum(ab * ab, axis=1)
+    if isinstance(obstacle, SphereObstacle):
+        to_center = np.array(obstacle.center) - a
+        t = np.sum(to_center * ab, axis=1) / np.where(length2 > 1e-300, length2, 1.0)
+        return np.asarray(np.clip(t, 0.0, 1.0), dtype=float)
+
+    def gap(t: FloatArray) -> FloatArray:
+        x = a + t[:, None] * ab
+        return np.asarray(np.linalg.norm(x - _nearest_points(obstacle, x), axis=1))
+
+    grid = np.linspace(0.0, 1.0, _AXIS_SAMPLES)
+    coarse = np.stack([gap(np.full(a.shape[0], g)) for g in grid], axis=1)
+    best = np.argmin(coarse, axis=1)
+    lo = grid[np.maximum(best - 1, 0)]
+    hi = grid[np.minimum(best + 1, grid.size - 1)]
+    ratio = (np.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(_GOLDEN_STEPS):
+        x1, x2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+        left = gap(x1) <= gap(x2)
+        hi = np.where(left, x2, hi)
+        lo = np.where(left, lo, x1)
+    return np.asarray(0.5 * (lo + hi), dtype=float)
+
+
+_AXIS_SAMPLES = 65
+_GOLDEN_STEPS = 40
+"""Golden-section steps: the bracket of width 2/64 shrinks by 0.618^40, below 1e-9."""
 
 
 def _nearest_points(obstacle: Obstacle, x: FloatArray) -> FloatArray:

@@ -26,11 +26,20 @@ from redres.spatial.scenario import (
 from redres.spatial.urdf import UrdfError, load_chain
 
 POSE_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-SPATIAL_METHODS = ("pattern_search", "sampled_dynamic_programming")
+SPATIAL_METHODS = (
+    "pattern_search",
+    "gradient_projection",
+    "extended_jacobian",
+    "slsqp",
+    "sampled_dynamic_programming",
+)
 """Methods that handle a spatial arm; the others are refused at load time and by the runner.
 
-The Jacobian baselines can join once they take the task error and clearance gradients from
-``SpatialProblem.task_residual`` / ``task_jacobian`` / ``clearance_jacobian``.
+Pattern search only sees objective, constraints and bounds; the Jacobian baselines take the
+task error and clearance gradients from ``SpatialProblem.task_residual`` / ``task_jacobian`` /
+``clearance_jacobian`` (:class:`redres.solvers.baselines.gradients.FirstOrderModel`). The
+planar closed-form methods (``reduced_pattern_search``, ``self_motion``,
+``dynamic_programming``) are refused, and so is ``genetic``, not yet tried on spatial arms.
 """
 
 

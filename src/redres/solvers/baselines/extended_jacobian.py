@@ -53,7 +53,7 @@ from redres.problem import Problem, StepProblem
 from redres.result import Result
 from redres.robots.base import FloatArray
 from redres.solvers.baselines.gradient_projection import influence_of
-from redres.solvers.baselines.gradients import clearance_jacobian, task_error
+from redres.solvers.baselines.gradients import clearance_jacobian, task_error, task_jacobian
 from redres.solvers.baselines.potential import repulsive_potential
 from redres.strategy import StepOutcome, solve_sequential
 
@@ -126,12 +126,12 @@ class ExtendedJacobianStepSolver:
 
     def extra_rows(self, step: StepProblem, q: FloatArray, basis: FloatArray) -> FloatArray:
         """:math:`Z^\\top\\nabla H` at q with Z aligned to ``basis`` ``(n - m,)``."""
-        jac = step.problem.robot.jacobian(q)
+        jac = task_jacobian(step.problem, q)
         return null_basis(jac, basis).T @ self.criterion_gradient(step, q)
 
     def residual(self, step: StepProblem, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Task error ``(m,)`` and the null-space basis Z(q) ``(n, n - m)`` at q."""
-        basis = null_basis(step.problem.robot.jacobian(q))
+        basis = null_basis(task_jacobian(step.problem, q))
         return task_error(step.problem, q, step.target), basis
 
     def extended_jacobian(self, step: StepProblem, q: FloatArray, basis: FloatArray) -> FloatArray:
@@ -142,14 +142,21 @@ class ExtendedJacobianStepSolver:
             / (2.0 * h)
             for e in np.eye(q.size)
         ]
-        return np.vstack([step.problem.robot.jacobian(q), np.column_stack(columns)])
+        return np.vstack([task_jacobian(step.problem, q), np.column_stack(columns)])
 
     def newton_step(self, jac_e: FloatArray, rhs: FloatArray) -> tuple[FloatArray, bool]:
-        """Solve :math:`J_e \\Delta q = F`; damped least squares near a singularity."""
-        singular = np.linalg.svd(jac_e, compute_uv=False)
+        """Solve :math:`J_e \\Delta q = F`; damped least squares near a singularity.
+
+        The damped step is formed from the SVD :math:`J_e = U S V^\\top` as
+        :math:`V\\,\\mathrm{diag}(s/(s^2 + \\lambda^2))\\,U^\\top F`, equal to
+        :math:`J_e^\\top (J_e J_e^\\top + \\lambda^2 I)^{-1} F` but still solvable when rows are
+        so large (a clamped repulsive field) that :math:`\\lambda^2` is lost beside
+        :math:`J_e J_e^\\top` in floating point.
+        """
+        u, singular, vt = np.linalg.svd(jac_e)
         if singular[-1] <= self.options.singular_threshold * singular[0]:
             lam2 = self.options.damping**2
-            return jac_e.T @ np.linalg.solve(jac_e @ jac_e.T + lam2 * np.eye(rhs.size), rhs), True
+            return vt.T @ ((singular / (singular**2 + lam2)) * (u.T @ rhs)), True
         return np.asarray(np.linalg.solve(jac_e, rhs), dtype=np.float64), False
 
     def solve_step(self, step: StepProblem) -> StepOutcome:

@@ -51,6 +51,7 @@ from redres.solvers.baselines.gradients import (
     null_space_projector,
     pseudo_inverse,
     task_error,
+    task_jacobian,
 )
 from redres.solvers.baselines.potential import repulsive_potential
 from redres.strategy import StepOutcome, solve_sequential
@@ -109,7 +110,7 @@ class GradientProjectionStepSolver:
         clearance, jac_c = clearance_jacobian(problem, q)
         influence = influence_of(problem, self.options.influence_distance)
         _, grad = repulsive_potential(clearance, jac_c, influence)
-        return -gain * null_space_projector(problem.robot.jacobian(q)) @ grad
+        return -gain * null_space_projector(task_jacobian(problem, q)) @ grad
 
     def correct(self, step: StepProblem, q: FloatArray) -> tuple[FloatArray, int, bool]:
         """Newton corrections :math:`q \\leftarrow q + J^+ e`; returns q, iterations, converged."""
@@ -120,14 +121,14 @@ class GradientProjectionStepSolver:
                 return q, iteration, True
             if iteration == self.options.max_iterations or not np.all(np.isfinite(q)):
                 break
-            q = q + pseudo_inverse(step.problem.robot.jacobian(q)) @ error
+            q = q + pseudo_inverse(task_jacobian(step.problem, q)) @ error
         return q, self.options.max_iterations, False
 
     def solve_step(self, step: StepProblem) -> StepOutcome:
         problem, opts = step.problem, self.options
         q = np.asarray(step.q_prev, dtype=float)
         error = task_error(problem, q, step.target)
-        jac = problem.robot.jacobian(q)
+        jac = task_jacobian(problem, q)
         q = q + pseudo_inverse(jac) @ error + self.null_space_step(step, q, opts.gain)
         q, iterations, converged = self.correct(step, q)
         evaluations = iterations + 2

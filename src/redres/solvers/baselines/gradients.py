@@ -10,9 +10,16 @@ Clearance of a point p from a circle (c, r) is :math:`\rho = \|p - c\| - r`, so
 segment the closest point sits at a fraction t* of the link; by the envelope theorem (t* is a
 minimiser, or a clipped end that does not move along the link) the gradient is that of the
 control point at fraction t*, so the same formula applies with ``points = [[link, t*]]``.
+
+A problem may bring its own first-order model instead (:class:`FirstOrderModel`: a spatial
+arm's :class:`~redres.spatial.problem.SpatialProblem` does, with a 6-vector pose residual and
+capsule clearances); the functions here then delegate to it, so the baselines see one model
+whatever the arm. The planar path is unchanged.
 """
 
 from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -20,13 +27,38 @@ from redres.problem import Problem, wrap_angle
 from redres.robots.base import FloatArray
 
 
+@runtime_checkable
+class FirstOrderModel(Protocol):
+    r"""A problem that states its own signed task residual, its Jacobian and clearance gradients.
+
+    The residual r ``(m,)`` and Jacobian J ``(m, n)`` pair so that :math:`\dot r = -J \dot q`
+    (moving by :math:`J^+ r` reduces r); ``problem.tolerance`` bounds each component of r.
+    """
+
+    def task_residual(self, q: FloatArray, target: FloatArray) -> FloatArray: ...
+
+    def task_jacobian(self, q: FloatArray) -> FloatArray: ...
+
+    def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]: ...
+
+
 def task_error(problem: Problem, q: FloatArray, target: FloatArray) -> FloatArray:
     """Signed task error :math:`x_d - f(q)` ``(m,)``, angles wrapped to [-pi, pi) [m, rad].
 
-    Components from index 2 on are angles, as in :meth:`Problem.pose_errors`.
+    Components from index 2 on are angles, as in :meth:`Problem.pose_errors`; a
+    :class:`FirstOrderModel` gives its ``task_residual`` instead.
     """
+    if isinstance(problem, FirstOrderModel):
+        return problem.task_residual(q, target)
     diff = np.asarray(target, dtype=float) - problem.robot.end_effector_pose(q)
     return np.concatenate([diff[:2], wrap_angle(diff[2:])])
+
+
+def task_jacobian(problem: Problem, q: FloatArray) -> FloatArray:
+    """Jacobian ``(m, n)`` paired with :func:`task_error`: the robot's, or the model's own."""
+    if isinstance(problem, FirstOrderModel):
+        return problem.task_jacobian(q)
+    return problem.robot.jacobian(q)
 
 
 def _unit_rows(points: FloatArray, centers: FloatArray) -> FloatArray:
@@ -41,8 +73,10 @@ def clearance_jacobian(problem: Problem, q: FloatArray) -> tuple[FloatArray, Flo
     """Clearances ``(c,)`` [m] and their Jacobian ``(c, n)`` [m/rad] at one configuration.
 
     The rows are in the order of :meth:`Problem.clearances`: control points (point-major, one
-    row per obstacle), then clearance links.
+    row per obstacle), then clearance links; a :class:`FirstOrderModel` gives its own.
     """
+    if isinstance(problem, FirstOrderModel):
+        return problem.clearance_jacobian(q)
     q = np.asarray(q, dtype=float)
     robot = problem.robot
     centers = problem.obstacle_centers

@@ -42,7 +42,7 @@ from redres.methods import Method, RunSettings, register
 from redres.problem import Problem, StepProblem
 from redres.result import Result
 from redres.robots.base import FloatArray
-from redres.solvers.baselines.gradients import clearance_jacobian, task_error
+from redres.solvers.baselines.gradients import clearance_jacobian, task_error, task_jacobian
 from redres.strategy import StepOutcome, solve_sequential
 
 
@@ -84,7 +84,7 @@ class _Model:
         if self._q is None or not np.array_equal(q, self._q):
             problem = self.step.problem
             error = task_error(problem, q, self.step.target)
-            jac = problem.robot.jacobian(q)
+            jac = task_jacobian(problem, q)
             slack = problem.tolerance - self.margin
             clearance, jac_c = clearance_jacobian(problem, q)
             self._values = np.concatenate(
@@ -181,7 +181,7 @@ class SlsqpStepSolver:
     def lifted_start(step: StepProblem) -> FloatArray:
         """The Gauss-Newton point :math:`q_{i-1} + J^+ e`, clipped, in the variables of the norm."""
         error = task_error(step.problem, step.q_prev, step.target)
-        q = step.q_prev + np.linalg.pinv(step.problem.robot.jacobian(step.q_prev)) @ error
+        q = step.q_prev + np.linalg.pinv(task_jacobian(step.problem, step.q_prev)) @ error
         dq = np.clip(q, step.lower, step.upper) - step.q_prev
         if step.problem.norm == 1:
             return np.concatenate([np.maximum(dq, 0.0), np.maximum(-dq, 0.0)])
