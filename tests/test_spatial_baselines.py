@@ -151,3 +151,23 @@ def test_extended_jacobian_on_the_first_poses(tmp_path: Path) -> None:
 def test_a_planar_only_method_is_refused_up_front(scenario: SpatialScenario) -> None:
     with pytest.raises(UnsupportedRobotError, match="gradient_projection"):
         run_scenario(scenario, "reduced_pattern_search")
+
+
+def test_compare_on_a_spatial_arm_reverifies_and_keeps_refusals(tmp_path: Path) -> None:
+    from redres.compare import _verify_file, compare_methods, format_table
+
+    text = builtin_text("panda-circle").replace("steps = 72 ", "steps = 6\nstep_deg = 5 ", 1)
+    short = parse_scenario(text, source="<short panda>")
+    rows = compare_methods(short, ["gradient_projection", "self_motion"], tmp_path)
+    gpm, refused = rows
+    assert gpm.success and gpm.verified and gpm.poses_met == 6, gpm.reason
+    assert gpm.min_clearance_m is not None
+    assert gpm.min_clearance_m >= short.clearance.min_distance
+    assert not refused.success and refused.status == "error"
+    assert "cannot handle a spatial (URDF) arm" in refused.reason
+    assert "self_motion" in format_table(rows)
+    # Rows are re-verified with the spatial verifier: a tampered file fails it.
+    trajectory = read_trajectory(tmp_path / "gradient_projection" / "trajectory.csv")
+    assert _verify_file(short, trajectory, check_box=False).ok
+    trajectory[3, 1] += 0.05
+    assert not _verify_file(short, trajectory, check_box=False).ok

@@ -2,10 +2,12 @@
 
 :func:`compare_methods` runs each method through :func:`redres.runner.run_scenario` into
 ``out_dir/<method>/``, reads the written ``trajectory.csv`` back and verifies it again with
-:func:`redres.verify.verify_trajectory` (the per-step box only for methods that impose it), so
-every figure of a row comes from the file a user can inspect, not from the solver's memory.
-A method that fails keeps its row: an unmet pose, a rejected trajectory, an exception or a
-missing optional dependency all give ``success = False`` and a ``reason``.
+:func:`redres.verify.verify_trajectory` (:func:`redres.spatial.verify.verify_spatial_trajectory`
+for a spatial arm; the per-step box only for methods that impose it), so every figure of a row
+comes from the file a user can inspect, not from the solver's memory.
+A method that fails keeps its row: an unmet pose, a rejected trajectory, an exception, a
+missing optional dependency or a refusal of the arm kind all give ``success = False`` and a
+``reason``.
 :func:`write_comparison` writes ``compare.csv`` and ``compare.json`` atomically.
 """
 
@@ -29,7 +31,8 @@ from redres.io.trajectory import read_trajectory
 from redres.methods import get_method, method_names
 from redres.runner import run_scenario
 from redres.scenario import Scenario
-from redres.verify import verify_trajectory
+from redres.spatial.scenario import SpatialScenario
+from redres.verify import Verification, verify_trajectory
 
 # What run_scenario writes into a method's folder; removed before the method runs so that a
 # method that now fails early cannot leave an earlier run's files to be read as its own.
@@ -87,6 +90,17 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def _verify_file(scenario: Scenario, trajectory: Any, check_box: bool) -> Verification:
+    """The independent verifier of the scenario's arm kind, on a complete trajectory."""
+    if isinstance(scenario, SpatialScenario):
+        from redres.spatial.verify import verify_spatial_trajectory
+
+        return verify_spatial_trajectory(
+            scenario, trajectory, check_box=check_box, expect_complete=True
+        )
+    return verify_trajectory(scenario, trajectory, check_box=check_box, expect_complete=True)
+
+
 def compare_method(
     scenario: Scenario, method: str, out_dir: Path, *, keep_going: bool = False
 ) -> CompareRow:
@@ -117,7 +131,7 @@ def compare_method(
             out_dir=str(out_dir),
         )
     trajectory = read_trajectory(out_dir / "trajectory.csv")
-    check = verify_trajectory(scenario, trajectory, check_box=uses_box, expect_complete=True)
+    check = _verify_file(scenario, trajectory, uses_box)
     steps = np.diff(trajectory, axis=0)
     success = run.result.success and check.ok
     reason = ""
