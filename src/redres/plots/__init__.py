@@ -23,6 +23,7 @@ from redres.plots.compare_plot import compare_figure, method_folders, write_comp
 from redres.plots.data import RunGeometry, geometry, load_geometry
 from redres.plots.joints import joints_figure, write_joints_plot
 from redres.plots.motion import motion_gif_bytes, write_motion_gif
+from redres.spatial.scenario import SpatialScenario
 
 RUN_PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif")
 """The files :func:`write_plots` writes into a result folder."""
@@ -40,13 +41,18 @@ def write_plots(folder: str | os.PathLike[str], *, gif: bool = True) -> list[Pat
     """
     require_matplotlib()
     geo = load_geometry(folder)
+    arm, motion = write_arm_plot, write_motion_gif
+    if isinstance(geo.scenario, SpatialScenario):  # a URDF arm: drawn in 3-D
+        from redres.plots.spatial_arm import write_spatial_arm_plot, write_spatial_motion_gif
+
+        arm, motion = write_spatial_arm_plot, write_spatial_motion_gif
     written = [
-        write_arm_plot(geo, folder),
+        arm(geo, folder),
         write_joints_plot(geo, folder),
         write_clearance_plot(geo, folder),
     ]
     if gif:
-        written.append(write_motion_gif(geo, folder))
+        written.append(motion(geo, folder))
     return written
 
 

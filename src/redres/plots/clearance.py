@@ -2,8 +2,9 @@
 
 Top: the clearance of each control point from its nearest obstacle and the smallest clearance
 of the pose (control points and links) [mm] against the pose index, with d0. Middle: position
-errors |dx|, |dy| [mm] against the per-axis tolerance. Bottom: the orientation error [deg]
-against its tolerance. Poses that miss a limit are marked with red crosses.
+errors |dx|, |dy| [mm] against the per-axis tolerance (a spatial arm: the distance
+‖p − p_d‖). Bottom: the orientation error [deg] against its tolerance. Poses that miss a limit
+are marked with red crosses.
 """
 
 from __future__ import annotations
@@ -36,18 +37,19 @@ def clearance_figure(geo: RunGeometry) -> Figure:
     _clearance_panel(clear_ax, geo, poses)
     tol = geo.scenario.tolerance
     errors = geo.errors
-    pos_ax.plot(poses, errors[:, 0] * 1e3, color="C0", lw=1.2, label="|dx|")
-    pos_ax.plot(poses, errors[:, 1] * 1e3, color="C1", lw=1.2, label="|dy|")
+    spatial = errors.shape[-1] == 2  # distance [m] and angle [rad] instead of |dx|, |dy|, |dphi|
+    position = errors[:, :1] if spatial else errors[:, :2]
+    for c, label in enumerate(["\u2016p \u2212 p_d\u2016"] if spatial else ["|dx|", "|dy|"]):
+        pos_ax.plot(poses, position[:, c] * 1e3, color=f"C{c}", lw=1.2, label=label)
     pos_ax.axhline(tol.position * 1e3, color=style.TOLERANCE, ls="--", lw=1.2, label="tolerance")
     pos_ax.set_ylabel("position error [mm]")
-    pos_ax.set_ylim(
-        0, max(tol.position * 1e3, float(np.max(errors[:, :2], initial=0)) * 1e3) * 1.15
-    )
+    pos_ax.set_ylim(0, max(tol.position * 1e3, float(np.max(position, initial=0)) * 1e3) * 1.15)
     pos_ax.legend(loc="lower right", fontsize=8, ncol=3)
-    rot_ax.plot(poses, np.degrees(errors[:, 2]), color="C2", lw=1.2, label="|d\u03c6|")
+    angle = errors[:, -1]
+    rot_ax.plot(poses, np.degrees(angle), color="C2", lw=1.2, label="|d\u03c6|")
     rot_ax.axhline(math.degrees(tol.orientation), color=style.TOLERANCE, ls="--", lw=1.2)
     rot_ax.set_ylabel("orientation error [deg]")
-    top = max(math.degrees(tol.orientation), float(np.degrees(np.max(errors[:, 2], initial=0))))
+    top = max(math.degrees(tol.orientation), float(np.degrees(np.max(angle, initial=0))))
     rot_ax.set_ylim(0, top * 1.15)
     rot_ax.set_xlabel("pose index")
     unmet = np.flatnonzero(geo.unmet()) + 1

@@ -22,6 +22,7 @@ from redres.errors import RedresError
 from redres.problem import Problem, build_problem
 from redres.robots.base import FloatArray
 from redres.scenario import Scenario
+from redres.spatial.scenario import SpatialScenario
 
 TIGHT_MARGIN_M = 1e-3
 """A pose is "tight" when its smallest clearance is within this of d0 [m]."""
@@ -43,6 +44,10 @@ class RunGeometry:
         point_clearance: ``(k + 1, c)`` clearance of each control point from its nearest
             obstacle [m].
         errors: ``(k, 3)`` |dx| [m], |dy| [m], |wrapped dphi| [rad] of poses 1..k.
+
+    For a spatial arm ``joints`` is ``(k + 1, n + 2, 3)`` (frames 0..n+1), ``control_points``
+    ``(k + 1, c, 3)`` and ``errors`` ``(k, 2)``: distance [m] and angle [rad] (see
+    ``_spatial_geometry``).
     """
 
     scenario: Scenario
@@ -74,6 +79,8 @@ class RunGeometry:
         """``(k,)`` bool: pose i + 1 misses its tolerance or d0 (by more than 1e-9)."""
         tol = self.scenario.tolerance
         limits = np.array([tol.position, tol.position, tol.orientation])
+        if self.errors.shape[-1] == 2:  # a spatial arm: distance [m] and angle [rad]
+            limits = np.array([tol.position, tol.orientation])
         bad_pose = np.any(self.errors > limits + 1e-9, axis=-1)
         bad_clearance = self.clearance[1:] < self.d0 - 1e-9
         return np.asarray(bad_pose | bad_clearance)
@@ -110,6 +117,8 @@ def geometry(
             f"{scenario.robot.n_joints}-joint robot of scenario {scenario.name!r}"
         )
     summary = dict(summary or {})
+    if isinstance(scenario, SpatialScenario):
+        return _spatial_geometry(scenario, traj, summary)
     problem = build_problem(scenario)
     joints = problem.robot.joint_positions(traj)
     if joints.shape[-1] != 2:
@@ -130,6 +139,37 @@ def geometry(
         clearance=_min_clearance(problem, traj),
         point_clearance=_point_clearance(problem, traj),
         errors=errors,
+    )
+
+
+def _spatial_geometry(
+    scenario: SpatialScenario, traj: FloatArray, summary: dict[str, Any]
+) -> RunGeometry:
+    """A spatial arm's geometry: ``joints`` are the origins of frames 0..n+1 ``(k+1, n+2, 3)``
+    (base, every joint, tool tip), ``errors`` ``(k, 2)`` the position distance [m] and the
+    orientation angle [rad], control points and their clearances those the scenario names."""
+    from redres.spatial.problem import build_spatial_problem
+
+    problem = build_spatial_problem(scenario)
+    k = traj.shape[0] - 1
+    points = scenario.clearance.control_points
+    n_points, n_obstacles = len(points), len(scenario.obstacles)
+    values = problem.clearances(traj)
+    if n_points and n_obstacles:  # the control points are the last capsules
+        last = values[:, -n_points * n_obstacles :].reshape(-1, n_points, n_obstacles)
+        point_clearance = np.min(last, axis=-1)
+    else:
+        point_clearance = np.zeros((traj.shape[0], 0))
+    return RunGeometry(
+        scenario=scenario,
+        trajectory=traj,
+        method=str(summary.get("method", "")),
+        summary=summary,
+        joints=problem.spatial_chain.frames(traj)[1],
+        control_points=problem.spatial_chain.control_points(traj, np.array(points).reshape(-1, 2)),
+        clearance=_min_clearance(problem, traj),
+        point_clearance=point_clearance,
+        errors=problem.task_errors(traj[1:], problem.targets[:k]) if k else np.zeros((0, 2)),
     )
 
 

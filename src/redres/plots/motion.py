@@ -65,6 +65,12 @@ def motion_gif_bytes(geo: RunGeometry, max_frames: int = MAX_FRAMES) -> bytes:
         canvas.draw()
         rgba = np.asarray(canvas.buffer_rgba())
         frames.append(image_module.fromarray(rgba[..., :3].copy()))
+    return encode_gif(frames)
+
+
+def encode_gif(frames: list[Any]) -> bytes:
+    """Pillow RGB frames as one GIF: a shared palette, no dithering, the last frame held."""
+    image_module = require_pillow()
     # One palette for every frame, taken from the last (it holds the whole trace).
     palette = frames[-1].quantize(
         PALETTE_COLORS, method=image_module.Quantize.MEDIANCUT, dither=image_module.Dither.NONE

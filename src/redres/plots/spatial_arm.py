@@ -1,0 +1,235 @@
+"""``arm.png`` and ``motion.gif`` of a spatial (URDF) arm, drawn in 3-D.
+
+The chain is drawn as the polyline through the origins of its frames 0..n+1 (base, every
+joint, tool tip), with dots at the joints. ``arm.png`` has two views of the same scene (an
+oblique one and one from above): the obstacles (spheres as translucent
+surfaces, capsules as thick segments, boxes as wireframes), the desired path (blue, dashed),
+the tool tip's path (orange), the arm at evenly spaced poses coloured by pose index, the
+initial configuration in black, the configuration with the smallest clearance in magenta and a
+red cross at the tool of every pose that is not met. Axes are in metres with equal scales.
+``motion.gif`` shows the arm moving along the path in the oblique view, with the tool trace so
+far and a pose counter. Both are computed from a :class:`~redres.plots.data.RunGeometry`
+(``joints`` ``(k + 1, n + 2, 3)``).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from redres.io.atomic import write_bytes_atomic
+from redres.plots import style
+from redres.plots.backend import new_figure, png_bytes, require_pillow
+from redres.plots.data import RunGeometry, drawn_poses
+from redres.plots.motion import MAX_FRAMES, encode_gif, frame_poses
+from redres.robots.base import FloatArray
+from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
+from redres.spatial.scenario import SpatialScenario
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+FIGSIZE_IN = (12.0, 6.5)
+GIF_FIGSIZE_IN = (5.0, 5.0)
+MAX_DRAWN = 12
+"""At most this many poses (plus the initial one) are drawn in ``arm.png``."""
+OBLIQUE_VIEW = (22.0, -135.0)
+"""(elevation, azimuth) [deg] of the oblique view: from behind the base, to the side."""
+TOP_VIEW = (90.0, -90.0)
+"""Seen from above: x to the right, y up."""
+TOOL_PATH = "#e08214"
+"""The tool tip's actual path (orange)."""
+
+
+def _obstacles(geo: RunGeometry) -> tuple[Obstacle, ...]:
+    scenario = geo.scenario
+    assert isinstance(scenario, SpatialScenario)  # write_plots dispatches on the class
+    return scenario.obstacles
+
+
+def _limits(geo: RunGeometry) -> tuple[FloatArray, float]:
+    """Centre ``(3,)`` and half-width [m] of a cube holding arm, path and obstacles."""
+    points = [geo.joints.reshape(-1, 3), geo.scenario.targets[:, :3]]
+    for obstacle in _obstacles(geo):
+        if isinstance(obstacle, SphereObstacle):
+            c = np.array(obstacle.center)
+            points.append(np.array([c - obstacle.radius, c + obstacle.radius]))
+        elif isinstance(obstacle, CapsuleObstacle):
+            points.append(np.array([obstacle.start, obstacle.end]))
+        else:
+            points.append(_box_corners(obstacle))
+    every = np.concatenate(points, axis=0)
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    return (lo + hi) / 2.0, 0.55 * float(np.max(hi - lo)) + 1e-3
+
+
+def _box_corners(box: BoxObstacle) -> FloatArray:
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=float)
+    return np.array(box.center) + (signs * 0.5 * np.array(box.size)) @ box.rotation.T
+
+
+def _draw_obstacles(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
+    handles: list[tuple[Any, str]] = []
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 28), np.linspace(0, np.pi, 15))
+    sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], axis=-1)
+    for obstacle in _obstacles(geo):
+        if isinstance(obstacle, SphereObstacle):
+            xyz = np.array(obstacle.center) + obstacle.radius * sphere
+            ax.plot_surface(
+                xyz[..., 0],
+                xyz[..., 1],
+                xyz[..., 2],
+                color=style.OBSTACLE_FILL,
+                edgecolor=style.OBSTACLE_EDGE,
+                linewidth=0.3,
+                alpha=0.55,
+                shade=False,
+            )
+        elif isinstance(obstacle, CapsuleObstacle):
+            ends = np.array([obstacle.start, obstacle.end])
+            ax.plot(*ends.T, color=style.OBSTACLE_EDGE, lw=8, alpha=0.5, solid_capstyle="round")
+        else:
+            corners = _box_corners(obstacle)
+            for i in range(8):
+                for j in range(i + 1, 8):
+                    if bin(i ^ j).count("1") == 1:  # corners differing in one sign: an edge
+                        ax.plot(*corners[[i, j]].T, color=style.OBSTACLE_EDGE, lw=1.5)
+    if geo.scenario.obstacles:
+        proxy = ax.plot([], [], color=style.OBSTACLE_EDGE, lw=6, alpha=0.5)[0]
+        label = f"obstacle (d0 = {geo.d0 * 1e3:g} mm from the link capsules)"
+        handles.append((proxy, label))
+    return handles
+
+
+def _draw_arm(ax: Any, joints: FloatArray, color: Any, width: float, size: float) -> Any:
+    (line,) = ax.plot(*joints.T, color=color, lw=width, marker="o", ms=size)
+    return line
+
+
+def _scene(ax: Any, geo: RunGeometry, view: tuple[float, float]) -> list[tuple[Any, str]]:
+    """Obstacles, desired path, base; equal scales; returns legend handles."""
+    handles = _draw_obstacles(ax, geo)
+    path = geo.scenario.targets[:, :3]
+    (desired,) = ax.plot(*path.T, color=style.PATH, ls=(0, (4, 3)), lw=1.4)
+    handles.append((desired, "desired path"))
+    base = geo.joints[0, 0]
+    (marker,) = ax.plot([base[0]], [base[1]], [base[2]], "s", color="black", ms=7)
+    handles.append((marker, "base"))
+    center, half = _limits(geo)
+    ax.set_xlim(center[0] - half, center[0] + half)
+    ax.set_ylim(center[1] - half, center[1] + half)
+    ax.set_zlim(center[2] - half, center[2] + half)
+    ax.set_box_aspect((1.0, 1.0, 1.0))
+    ax.view_init(elev=view[0], azim=view[1])
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.tick_params(labelsize=7)
+    return handles
+
+
+def _draw_run(ax: Any, geo: RunGeometry, view: tuple[float, float]) -> list[tuple[Any, str]]:
+    from matplotlib import colormaps
+    from matplotlib.colors import Normalize
+
+    handles = _scene(ax, geo, view)
+    cmap = colormaps[style.POSE_COLORMAP]
+    norm = Normalize(0, max(1, geo.scenario.n_poses))
+    indices = drawn_poses(geo.n_solved, MAX_DRAWN)
+    for i in indices[1:]:
+        _draw_arm(ax, geo.joints[i], cmap(norm(i)), 1.2, 2.5)
+    if len(indices) > 1:
+        proxy = ax.plot([], [], color=cmap(0.6))[0]
+        handles.append((proxy, f"arm every {indices[1] - indices[0]} pose(s)"))
+    tips = geo.joints[:, -1]
+    (tool,) = ax.plot(*tips.T, color=TOOL_PATH, lw=1.6)
+    handles.append((tool, "tool path"))
+    tight = geo.tightest_pose()
+    if tight is not None:
+        line = _draw_arm(ax, geo.joints[tight], style.TIGHT, 2.2, 3.5)
+        label = f"smallest clearance: pose {tight}, {geo.clearance[tight] * 1e3:.1f} mm"
+        handles.append((line, label))
+    handles.append((_draw_arm(ax, geo.joints[0], style.INITIAL, 2.8, 4.5), "initial (pose 0)"))
+    unmet = np.flatnonzero(geo.unmet()) + 1
+    if unmet.size:
+        bad = tips[unmet]
+        (crosses,) = ax.plot(*bad.T, "x", color="red", ms=7, ls="")
+        handles.append((crosses, f"pose not met ({unmet.size})"))
+    return handles
+
+
+def spatial_arm_figure(geo: RunGeometry) -> Figure:
+    """Two 3-D views of the run: oblique (left) and from above (right)."""
+    import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3-D projection)
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    figure = new_figure(*FIGSIZE_IN, style.DPI)
+    left = figure.add_axes((0.0, 0.12, 0.47, 0.8), projection="3d")
+    right: Any = figure.add_axes((0.47, 0.12, 0.47, 0.8), projection="3d")
+    handles = _draw_run(left, geo, OBLIQUE_VIEW)
+    _draw_run(right, geo, TOP_VIEW)
+    left.set_title("oblique view", fontsize=9, y=0.98)
+    right.set_title("seen from above", fontsize=9, y=0.98)
+    right.set_zticks([])  # edge-on from above: z ticks would pile up in one corner
+    right.set_zlabel("")
+    figure.legend(
+        [h for h, _ in handles],
+        [label for _, label in handles],
+        loc="lower center",
+        ncol=4,
+        fontsize=8,
+        framealpha=0.9,
+    )
+    colorbar_ax = figure.add_axes((0.95, 0.2, 0.012, 0.65))
+    norm = Normalize(0, max(1, geo.scenario.n_poses))
+    cmap = ScalarMappable(norm=norm, cmap=style.POSE_COLORMAP)
+    figure.colorbar(cmap, cax=colorbar_ax, label="pose index")
+    figure.suptitle(geo.title(), fontsize=10, y=0.985)
+    return figure
+
+
+def spatial_motion_gif_bytes(geo: RunGeometry, max_frames: int = MAX_FRAMES) -> bytes:
+    """The 3-D animation as GIF bytes (oblique view, same frames as the planar GIF)."""
+    import mpl_toolkits.mplot3d  # noqa: F401
+
+    image_module = require_pillow()
+    figure = new_figure(*GIF_FIGSIZE_IN, style.GIF_DPI)
+    ax = figure.add_axes((0.0, 0.0, 1.0, 0.92), projection="3d")
+    _scene(ax, geo, OBLIQUE_VIEW)
+    ghost = geo.joints[0]
+    ax.plot(*ghost.T, color=style.INITIAL, lw=1.5, alpha=0.25, marker="o", ms=3)
+    trace: Any = ax.plot([], [], [], color=TOOL_PATH, lw=1.4)[0]
+    arm: Any = ax.plot([], [], [], color=style.INITIAL, lw=2.6, marker="o", ms=4)[0]
+    counter = figure.suptitle("", fontsize=9)
+    tips = geo.joints[:, -1]
+    frames = []
+    for i in frame_poses(geo.n_solved, max_frames):
+        arm.set_data_3d(*geo.joints[i].T)
+        trace.set_data_3d(*tips[: i + 1].T)
+        text = f"{geo.scenario.name}: pose {i} / {geo.scenario.n_poses}"
+        if np.isfinite(geo.clearance[i]):
+            text += f", clearance {geo.clearance[i] * 1e3:.1f} mm"
+        counter.set_text(text)
+        canvas: Any = figure.canvas
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
+        frames.append(image_module.fromarray(rgba[..., :3].copy()))
+    return encode_gif(frames)
+
+
+def write_spatial_arm_plot(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
+    """Write ``arm.png`` (3-D) into ``folder``; returns its path."""
+    target = Path(folder) / "arm.png"
+    write_bytes_atomic(target, png_bytes(spatial_arm_figure(geo)))
+    return target
+
+
+def write_spatial_motion_gif(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
+    """Write ``motion.gif`` (3-D) into ``folder``; returns its path."""
+    target = Path(folder) / "motion.gif"
+    write_bytes_atomic(target, spatial_motion_gif_bytes(geo))
+    return target
