@@ -1,52 +1,69 @@
-"""Spatial benchmark: per-pose time of each spatial method on ``panda-circle``, and FK speed.
+"""Spatial benchmark: per-pose time of every spatial method on ``panda-circle``, and FK speed.
 
-Plain Python (no pytest); prints medians and the machine. Per-pose time is the wall time of
-a whole run divided by its poses (the sampled DP solves all poses together), median over
-``--repeats`` runs.
+Plain Python (no pytest), on one core (``os.sched_setaffinity``, BLAS threads 1); prints the
+machine, FK batch timings and, per method, the median over ``--repeats`` runs of the wall time
+of a whole run divided by its poses (the sampled DP solves all poses together, so only this
+per-pose average means the same for every method), after one warm-up run. Each timed result is
+verified from its trajectory by the spatial verifier (yourdfpy FK).
 
-    python benchmarks/bench_spatial.py [--repeats 5] [--skip-pattern-search]
+    python benchmarks/bench_spatial.py [--repeats 5] [--methods a,b] [--skip-pattern-search]
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
+from run import machine, pin_to_one_core  # benchmarks/ is the script's folder
 
-import redres
-from redres.spatial.problem import build_spatial_problem
+if TYPE_CHECKING:
+    from redres.spatial.scenario import SpatialScenario
 
-
-def machine() -> str:
-    return (
-        f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-        f"numpy {np.__version__}, {platform.platform()}"
-    )
+TARGET_MS = 5.0
+"""Issue 8's target for the fastest method's median per-pose time [ms]."""
 
 
-def per_pose_ms(problem: redres.Problem, method: str, repeats: int) -> tuple[float, bool]:
-    times, ok = [], True
+def per_pose_ms(
+    scenario: SpatialScenario, method: str, repeats: int
+) -> tuple[float, list[float], str]:
+    """Median per-pose time [ms], every run's, and the verdict of the last run."""
+    import redres
+    from redres.runner import checked
+    from redres.spatial.running import spatial_problem
+
+    problem = spatial_problem(scenario, method)
+    redres.resolve(problem, method)  # warm-up: caches, lazy imports
+    times, result = [], None
     for _ in range(repeats):
         start = time.perf_counter()
         result = redres.resolve(problem, method)
         times.append((time.perf_counter() - start) / problem.n_poses * 1e3)
-        ok &= result.success
-    return statistics.median(times), ok
+    assert result is not None
+    uses_box = redres.methods.get_method(method).uses_step_box
+    result, verification = checked(scenario, result, uses_box)
+    verdict = f"{result.solved_poses}/{result.n_poses} met, verified: {verification.ok}"
+    return statistics.median(times), times, verdict
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--skip-pattern-search", action="store_true")
+    parser.add_argument("--methods", default="", help="comma-separated (default: all spatial)")
+    parser.add_argument("--skip-pattern-search", action="store_true", help="it takes ~1 min")
     args = parser.parse_args()
-    print("machine:", machine())
+    pinned = pin_to_one_core()
+    import redres
+    from redres.spatial.problem import build_spatial_problem
+    from redres.spatial.scenario import SpatialScenario
+    from redres.spatial.scenario_file import SPATIAL_METHODS
+
+    print(f"machine: {machine()} ({pinned})")
     scenario = redres.load_scenario("panda-circle")
-    problem = build_spatial_problem(scenario)
-    chain = problem.spatial_chain
+    assert isinstance(scenario, SpatialScenario)
+    chain = build_spatial_problem(scenario).spatial_chain
     rng = np.random.default_rng(0)
     for batch in (1, 14, 181, 1000):
         q = rng.uniform(chain.limits[:, 0], chain.limits[:, 1], (batch, chain.n_joints))
@@ -56,19 +73,28 @@ def main() -> None:
             chain.frames(q)
             runs.append((time.perf_counter() - start) * 1e6)
         print(f"FK (all frames), batch {batch:5d}: median {statistics.median(runs):9.1f} us")
-    methods = ["sampled_dynamic_programming"]
-    if not args.skip_pattern_search:
-        methods.append("pattern_search")
+    methods = [m for m in args.methods.split(",") if m] or list(SPATIAL_METHODS)
+    if args.skip_pattern_search and "pattern_search" in methods:
+        methods.remove("pattern_search")
+    print(f"\npanda-circle ({scenario.n_poses} poses), wall time per pose [ms]:\n")
+    print("| method | median [ms] | runs | min–max [ms] | result |")
+    print("|---|---|---|---|---|")
     medians = {}
     for method in methods:
-        repeats = args.repeats if method != "pattern_search" else 1
-        medians[method], ok = per_pose_ms(problem, method, repeats)
+        repeats = 1 if method == "pattern_search" else args.repeats
+        median, times, verdict = per_pose_ms(scenario, method, repeats)
+        medians[method] = median
         print(
-            f"{method:28s} median per-pose time {medians[method]:9.2f} ms "
-            f"({repeats} run(s), all poses met: {ok})"
+            f"| `{method}` | {median:.2f} | {repeats} | {min(times):.2f}–{max(times):.2f} | "
+            f"{verdict} |",
+            flush=True,
         )
     fastest = min(medians, key=medians.__getitem__)
-    print(f"fastest: {fastest}, {medians[fastest]:.2f} ms per pose (target <= 5 ms)")
+    met = "met" if medians[fastest] <= TARGET_MS else "NOT met"
+    print(
+        f"\nfastest: {fastest}, {medians[fastest]:.2f} ms per pose "
+        f"(target <= {TARGET_MS:g} ms: {met})"
+    )
 
 
 if __name__ == "__main__":

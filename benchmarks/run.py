@@ -67,9 +67,15 @@ def machine() -> str:
 def bench_method(scenario: Any, method: str, repeats: int) -> dict[str, Any]:
     import redres
     from redres.runner import checked
+    from redres.spatial.scenario import SpatialScenario
 
-    problem = redres.build_problem(scenario)
     try:
+        if isinstance(scenario, SpatialScenario):  # refuses the methods it cannot run
+            from redres.spatial.running import spatial_problem
+
+            problem = spatial_problem(scenario, method)
+        else:
+            problem = redres.build_problem(scenario)
         redres.resolve(problem, method)  # warm-up: JIT compilation, caches
     except redres.RedresError as error:
         return {"method": method, "error": str(error)}
@@ -105,6 +111,10 @@ def bench_method(scenario: Any, method: str, repeats: int) -> dict[str, Any]:
 
 def bench_rtb(scenario: Any, repeats: int) -> dict[str, Any] | None:
     """robotics-toolbox-python's compiled ik_LM tracking the same poses (tracking only)."""
+    from redres.spatial.scenario import SpatialScenario
+
+    if isinstance(scenario, SpatialScenario):  # the row is for planar arms only
+        return None
     try:
         import roboticstoolbox as rtb
         from spatialmath import SE3
@@ -195,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         report["scenarios"][name] = rows
         print(f"## {name} ({scenario.n_poses} poses, {scenario.robot.n_joints} joints)\n")
         print(table(rows))
-        if rtb_row is None:
+        if rtb_row is None and scenario.robot.kind != "urdf":
             print("\nrobotics-toolbox-python is not installed: its ik_LM row is left out.")
         for line in ratios(rows):
             print(f"- {line}")

@@ -171,3 +171,18 @@ def test_compare_on_a_spatial_arm_reverifies_and_keeps_refusals(tmp_path: Path) 
     assert _verify_file(short, trajectory, check_box=False).ok
     trajectory[3, 1] += 0.05
     assert not _verify_file(short, trajectory, check_box=False).ok
+
+
+def test_remembered_frames_equal_fresh_ones_and_are_read_only(
+    problem: SpatialProblem, rng: np.random.Generator
+) -> None:
+    chain = problem.spatial_chain
+    batch = random_configurations(problem, rng, 40)  # more than the memo holds
+    for _ in range(2):
+        for k, q in enumerate(batch):
+            rot, pos = chain.frames(q.copy())
+            fresh_rot, fresh_pos = chain.frames(batch[k : k + 1])  # batched: never remembered
+            np.testing.assert_array_equal(rot, fresh_rot[0])
+            np.testing.assert_array_equal(pos, fresh_pos[0])
+    with pytest.raises(ValueError, match="read-only"):
+        chain.frames(batch[0])[1][0, 0] = 1.0

@@ -34,6 +34,8 @@ from redres.robots.base import FloatArray
 from redres.spatial.rotations import matrix_to_quaternion
 
 JointType = Literal["revolute", "prismatic"]
+FRAMES_MEMO_SIZE = 16
+"""Single configurations whose frames :meth:`SerialChain.frames` remembers."""
 
 
 def _skew(u: FloatArray) -> FloatArray:
@@ -94,8 +96,29 @@ class SerialChain:
         return self.limits
 
     def frames(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Rotations ``(..., n + 2, 3, 3)`` and origins ``(..., n + 2, 3)`` [m] of frames 0..n+1."""
+        """Rotations ``(..., n + 2, 3, 3)`` and origins ``(..., n + 2, 3)`` [m] of frames 0..n+1.
+
+        For one configuration (``q`` 1-D) the result is remembered for the last
+        ``FRAMES_MEMO_SIZE`` configurations and returned read-only: a per-pose solver asks for
+        the pose, the Jacobian and the clearances at the same q, one FK pass serves them all.
+        """
         q = np.asarray(q, dtype=float)
+        if q.ndim != 1:
+            return self._frames(q)
+        memo: dict[bytes, tuple[FloatArray, FloatArray]] = self.__dict__.setdefault("_memo", {})
+        key = q.tobytes()
+        found = memo.get(key)
+        if found is not None:
+            return found
+        rot, pos = self._frames(q)
+        rot.flags.writeable = False
+        pos.flags.writeable = False
+        if len(memo) >= FRAMES_MEMO_SIZE:
+            memo.clear()  # atomic, unlike evicting one entry, if threads share the chain
+        memo[key] = (rot, pos)
+        return rot, pos
+
+    def _frames(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         batch = q.shape[:-1]
         n = self.n_joints
         rot = np.empty(batch + (n + 2, 3, 3))

@@ -103,7 +103,20 @@ class SpatialProblem(Problem):
         return links, starts, ends, radii
 
     def _target_rotation(self, target: FloatArray) -> FloatArray:
-        return quaternion_to_matrix(np.asarray(target)[..., 3:])
+        target = np.asarray(target, dtype=float)
+        if target.ndim != 1:
+            return quaternion_to_matrix(target[..., 3:])
+        # One pose's rotation is asked for at every evaluation of its step: remember it.
+        memo: dict[bytes, FloatArray] = self.__dict__.setdefault("_rotation_memo", {})
+        key = target.tobytes()
+        found = memo.get(key)
+        if found is None:
+            found = quaternion_to_matrix(target[3:])
+            found.flags.writeable = False
+            if len(memo) >= 4096:
+                memo.clear()
+            memo[key] = found
+        return found
 
     # -- errors -----------------------------------------------------------------------------
     def task_errors(self, q: FloatArray, target: FloatArray) -> FloatArray:
