@@ -27,7 +27,7 @@ from redres.scenario import (
     SolverSpec,
     ToleranceSpec,
 )
-from redres.schema import Table, check_number
+from redres.schema import Table, check_number, read_pose_csv
 
 _TOP_KEYS = ("name", "seed", "robot", "path", "tolerance", "obstacles", "clearance", "solver")
 
@@ -174,33 +174,7 @@ def _path(table: Table, base_dir: Path) -> np.ndarray:
                 for k, row in enumerate(rows)
             ]
         )
-    return _read_pose_file(table, base_dir)
-
-
-def _read_pose_file(table: Table, base_dir: Path) -> np.ndarray:
-    name = table.string("file")
-    path = (base_dir / name) if not Path(name).is_absolute() else Path(name)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as error:
-        raise table.error("file", f"cannot read poses file: {error.strerror}", name) from None
-    header = [h.strip() for h in lines[0].split(",")] if lines else []
-    if header != ["x", "y", "phi"]:
-        raise table.error("file", f"{name}: header must be 'x,y,phi'", ",".join(header))
-    poses = []
-    for number, line in enumerate(lines[1:], start=2):
-        if not line.strip():
-            continue
-        try:
-            row = [float(v) for v in line.split(",")]
-        except ValueError:
-            raise table.error("file", f"{name} line {number}: not numbers", line) from None
-        if len(row) != 3 or not all(math.isfinite(v) for v in row):
-            raise table.error("file", f"{name} line {number}: need 3 finite values", line)
-        poses.append(row)
-    if not poses:
-        raise table.error("file", f"{name}: no poses", name)
-    return np.array(poses)
+    return read_pose_csv(table, base_dir, ("x", "y", "phi"))
 
 
 def _tolerance(table: Table) -> ToleranceSpec:

@@ -11,7 +11,10 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from redres.errors import ScenarioError
 
@@ -134,6 +137,40 @@ class Table:
             if not isinstance(row, list) or len(row) != width:
                 raise self.error(f"{name}[{k}]", f"must be an array of {width} values", _shown(row))
         return value
+
+
+def read_pose_csv(table: Table, folder: Path, header: Sequence[str]) -> np.ndarray:
+    """The poses of the CSV file named by ``table``'s ``file`` key, one row per pose.
+
+    The file (relative to ``folder`` unless absolute) must start with the header line
+    ``header`` and hold one finite value per column on every non-empty line; errors name the
+    key ``file``, the file and the line.
+    """
+    name = table.string("file")
+    path = Path(name) if Path(name).is_absolute() else folder / name
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError as error:
+        raise table.error("file", f"cannot read poses file: {error.strerror}", name) from None
+    found = [h.strip() for h in lines[0].split(",")] if lines else []
+    if found != list(header):
+        raise table.error("file", f"{name}: header must be '{','.join(header)}'", ",".join(found))
+    poses = []
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        try:
+            row = [float(v) for v in line.split(",")]
+        except ValueError:
+            raise table.error("file", f"{name} line {number}: not numbers", line) from None
+        if len(row) != len(header) or not all(math.isfinite(v) for v in row):
+            raise table.error(
+                "file", f"{name} line {number}: need {len(header)} finite values", line
+            )
+        poses.append(row)
+    if not poses:
+        raise table.error("file", f"{name}: no poses", name)
+    return np.array(poses)
 
 
 def check_number(

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from redres.schema import Table, check_number
+from redres.schema import Table, check_number, read_pose_csv
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
 from redres.spatial.paths import circle_path_3d, direction_orientation, line_path_3d
 from redres.spatial.scenario import (
@@ -226,39 +226,13 @@ def _path(table: Table, folder: Path) -> np.ndarray:
             ]
         )
     else:
-        poses = _read_pose_file(table, folder)
+        poses = read_pose_csv(table, folder, POSE_HEADER)
     norms = np.linalg.norm(poses[:, 3:], axis=1)
     if np.any(norms < 1e-9):
         bad = int(np.argmax(norms < 1e-9))
         raise table.error("poses", f"pose {bad + 1}: quaternion must not be zero")
     poses[:, 3:] /= norms[:, None]
     return poses
-
-
-def _read_pose_file(table: Table, folder: Path) -> np.ndarray:
-    name = table.string("file")
-    path = Path(name) if Path(name).is_absolute() else folder / name
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as error:
-        raise table.error("file", f"cannot read poses file: {error.strerror}", name) from None
-    header = [h.strip() for h in lines[0].split(",")] if lines else []
-    if header != POSE_HEADER:
-        raise table.error("file", f"{name}: header must be '{','.join(POSE_HEADER)}'", lines[:1])
-    poses = []
-    for number, line in enumerate(lines[1:], start=2):
-        if not line.strip():
-            continue
-        try:
-            row = [float(v) for v in line.split(",")]
-        except ValueError:
-            raise table.error("file", f"{name} line {number}: not numbers", line) from None
-        if len(row) != 7 or not all(math.isfinite(v) for v in row):
-            raise table.error("file", f"{name} line {number}: need 7 finite values", line)
-        poses.append(row)
-    if not poses:
-        raise table.error("file", f"{name}: no poses", name)
-    return np.array(poses)
 
 
 def _tolerance(table: Table) -> SpatialToleranceSpec:
