@@ -57,3 +57,18 @@ def test_unknown_option_in_scenario_file(tmp_path: Path, capsys) -> None:
     assert code == 2
     assert "mesh_expansoin" in err and "mesh_expansion" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_unusable_out_folder_is_one_line_and_exit_2(tmp_path: Path, capsys) -> None:
+    not_a_folder = tmp_path / "file.txt"
+    not_a_folder.write_text("x")
+    assert main(["run", "paper-circle", "--out", str(not_a_folder)]) == 2
+    err = capsys.readouterr().err
+    assert "exists and is not a folder" in err and err.count("\n") == 1
+    assert main(["compare", "paper-circle", "--out", str(not_a_folder / "sub")]) == 2
+    assert "cannot create the folder" in capsys.readouterr().err
+
+
+def test_compare_with_an_empty_method_list_is_refused(tmp_path: Path, capsys) -> None:
+    assert main(["compare", "paper-circle", "--methods", ",", "--out", str(tmp_path)]) == 2
+    assert "no method names given" in capsys.readouterr().err

@@ -73,3 +73,7 @@ class OptionError(RedresError, ValueError):
         self.name = name
         self.value = value
         super().__init__(f"option {name!r} must be {expected} (got {value!r})")
+
+
+class OutputError(RedresError):
+    """The result folder cannot be created or written."""

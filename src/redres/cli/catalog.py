@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from redres.cli.common import EXIT_OK
+from redres.errors import MissingExtraError
 from redres.methods import METHODS, method_names
 from redres.scenario_file import builtin_names, builtin_text, load_scenario
 
@@ -22,7 +23,11 @@ def register(sub: Any) -> None:
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
     for name in builtin_names():
-        scenario = load_scenario(name)
+        try:
+            scenario = load_scenario(name)
+        except MissingExtraError as missing:  # e.g. a URDF arm without the urdf extra
+            print(f"{name}: not loadable here: {missing}")
+            continue
         print(
             f"{name}: {scenario.robot.n_joints}-joint {scenario.robot.kind} arm, "
             f"{scenario.n_poses} poses, {len(scenario.obstacles)} obstacle(s), "

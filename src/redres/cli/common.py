@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from types import FrameType
 
-from redres.errors import ScenarioError, UnknownNameError
+from redres.errors import OutputError, ScenarioError, UnknownNameError
 from redres.methods import METHODS, method_names
 from redres.scenario import Scenario
 from redres.scenario_file import load_scenario
@@ -37,6 +39,19 @@ def load_with_method(name: str, method: str | None) -> tuple[Scenario, str]:
             )
         raise UnknownNameError("method", chosen, METHODS)
     return scenario, chosen
+
+
+def prepare_out_dir(path: Path) -> Path:
+    """Create the result folder before any solving, or fail with a one-line error."""
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"--out {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputError(f"--out {path}: cannot create the folder ({error.strerror})") from None
+    if not os.access(path, os.W_OK):
+        raise OutputError(f"--out {path}: the folder is not writable")
+    return path
 
 
 def _interrupt(signum: int, frame: FrameType | None) -> None:

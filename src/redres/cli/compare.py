@@ -11,14 +11,15 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from redres.cli.common import EXIT_INTERRUPTED, EXIT_OK, sigterm_as_interrupt
+from redres.cli.common import EXIT_INTERRUPTED, EXIT_OK, prepare_out_dir, sigterm_as_interrupt
 from redres.compare import (
     ComparisonInterrupted,
     compare_methods,
     format_table,
     write_comparison,
 )
-from redres.methods import method_names
+from redres.errors import RedresError
+from redres.methods import get_method, method_names
 from redres.progress import progress_bar
 from redres.scenario_file import load_scenario
 
@@ -46,7 +47,9 @@ def register(sub: Any) -> None:
         help="carry every method past poses it cannot meet",
     )
     compare.add_argument(
-        "--plot", action="store_true", help="also write compare.png and each method's pictures"
+        "--plot",
+        action="store_true",
+        help="also write compare.png (redres plot DIR draws each method's pictures)",
     )
     compare.set_defaults(handler=cmd_compare)
 
@@ -55,17 +58,22 @@ def parse_methods(text: str | None) -> list[str] | None:
     """``"a, b,c"`` as ``["a", "b", "c"]``; ``None`` (all methods) when not given."""
     if text is None:
         return None
-    return [name.strip() for name in text.split(",") if name.strip()]
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    if not names:
+        raise RedresError(f"--methods {text!r}: no method names given")
+    return names
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    out_dir = args.out or Path("results") / f"{scenario.name}-compare"
     if args.plot:  # fail before solving when the pictures cannot be drawn
         from redres.plots.backend import require_matplotlib
 
         require_matplotlib()
     names = parse_methods(args.methods) or method_names()
+    for name in names:  # unknown names fail before anything is created
+        get_method(name)
+    out_dir = prepare_out_dir(args.out or Path("results") / f"{scenario.name}-compare")
     # One step per method, drawn only on a terminal: logs and pipes stay quiet.
     with progress_bar(len(names), "compare", unit="method") as bar:
         started = 0

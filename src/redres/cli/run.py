@@ -11,6 +11,7 @@ from redres.cli.common import (
     EXIT_OK,
     EXIT_UNMET,
     load_with_method,
+    prepare_out_dir,
     sigterm_as_interrupt,
 )
 from redres.methods import method_names
@@ -47,9 +48,15 @@ def print_run(run: Run, out_dir: Path) -> None:
     s = run.summary
     clearance = s["min_clearance_m"]
     verdict = "yes" if s["verified"] else "NO: " + "; ".join(s["verification_failures"][:3])
+    met = sum(record.met for record in run.result.steps)
+    if not run.result.success and s["verified"]:
+        verdict += f", for the {len(run.result.trajectory) - 1} poses in trajectory.csv"
+    met_line = f"{met} / {s['poses']}"
+    if met != s["solved_poses"]:
+        met_line += f" ({s['solved_poses']} in a row from pose 1)"
     lines = [
         f"scenario {s['scenario']}, method {s['method']}: {s['status']} - {s['message']}",
-        f"  poses met        {s['solved_poses']} / {s['poses']}",
+        f"  poses met        {met_line}",
         f"  joint motion     sum|dq| = {s['total_displacement_l1']:.4f} rad, "
         f"sum||dq|| = {s['total_displacement_l2']:.4f} rad",
         f"  max pose error   {s['max_position_error_m'] * 1e3:.4f} mm, "
@@ -64,11 +71,11 @@ def print_run(run: Run, out_dir: Path) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     scenario, method = load_with_method(args.scenario, args.method)
-    out_dir = args.out or Path("results") / f"{scenario.name}-{method}"
     if args.plot:
         from redres.plots.backend import require_matplotlib
 
         require_matplotlib()  # a missing extra fails before the solve, not after it
+    out_dir = prepare_out_dir(args.out or Path("results") / f"{scenario.name}-{method}")
     bar = progress_bar(scenario.n_poses, f"{scenario.name} {method}")
     with sigterm_as_interrupt(), bar:
         run = run_scenario(
