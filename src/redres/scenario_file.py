@@ -27,7 +27,7 @@ from redres.scenario import (
     SolverSpec,
     ToleranceSpec,
 )
-from redres.schema import Table, check_number, read_pose_csv
+from redres.schema import Table, check_number, read_poses
 
 _TOP_KEYS = ("name", "seed", "robot", "path", "tolerance", "obstacles", "clearance", "solver")
 
@@ -161,20 +161,7 @@ def _path(table: Table, base_dir: Path) -> np.ndarray:
             np.array(table.numbers("end", length=3)),
             table.integer("steps", at_least=1, at_most=1_000_000),
         )
-    table.reject_unknown(("kind", "poses", "file"))
-    if table.has("poses") == table.has("file"):
-        raise table.error("poses", "give exactly one of 'poses' (inline) or 'file' (CSV)")
-    if table.has("poses"):
-        rows = table.rows("poses", 3)
-        if not rows:
-            raise table.error("poses", "must not be empty", rows)
-        return np.array(
-            [
-                [check_number(table, f"poses[{k}][{j}]", v) for j, v in enumerate(row)]
-                for k, row in enumerate(rows)
-            ]
-        )
-    return read_pose_csv(table, base_dir, ("x", "y", "phi"))
+    return read_poses(table, base_dir, ("x", "y", "phi"))
 
 
 def _tolerance(table: Table) -> ToleranceSpec:

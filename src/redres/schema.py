@@ -139,6 +139,25 @@ class Table:
         return value
 
 
+def read_poses(table: Table, folder: Path, header: Sequence[str]) -> np.ndarray:
+    """The poses of a ``kind = "poses"`` path: exactly one of ``poses`` (inline rows of
+    ``len(header)`` numbers) or ``file`` (a CSV read by :func:`read_pose_csv`)."""
+    table.reject_unknown(("kind", "poses", "file"))
+    if table.has("poses") == table.has("file"):
+        raise table.error("poses", "give exactly one of 'poses' (inline) or 'file' (CSV)")
+    if not table.has("poses"):
+        return read_pose_csv(table, folder, header)
+    rows = table.rows("poses", len(header))
+    if not rows:
+        raise table.error("poses", "must not be empty", rows)
+    return np.array(
+        [
+            [check_number(table, f"poses[{k}][{j}]", v) for j, v in enumerate(row)]
+            for k, row in enumerate(rows)
+        ]
+    )
+
+
 def read_pose_csv(table: Table, folder: Path, header: Sequence[str]) -> np.ndarray:
     """The poses of the CSV file named by ``table``'s ``file`` key, one row per pose.
 

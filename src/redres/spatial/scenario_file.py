@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from redres.schema import Table, check_number, read_pose_csv
+from redres.schema import Table, check_number, read_poses
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
 from redres.spatial.paths import circle_path_3d, direction_orientation, line_path_3d
 from redres.spatial.scenario import (
@@ -212,21 +212,7 @@ def _path(table: Table, folder: Path) -> np.ndarray:
             _pose(table, "end"),
             table.integer("steps", at_least=1, at_most=1_000_000),
         )
-    table.reject_unknown(("kind", "poses", "file"))
-    if table.has("poses") == table.has("file"):
-        raise table.error("poses", "give exactly one of 'poses' (inline) or 'file' (CSV)")
-    if table.has("poses"):
-        rows = table.rows("poses", 7)
-        if not rows:
-            raise table.error("poses", "must not be empty", rows)
-        poses = np.array(
-            [
-                [check_number(table, f"poses[{k}][{j}]", v) for j, v in enumerate(row)]
-                for k, row in enumerate(rows)
-            ]
-        )
-    else:
-        poses = read_pose_csv(table, folder, POSE_HEADER)
+    poses = read_poses(table, folder, POSE_HEADER)
     norms = np.linalg.norm(poses[:, 3:], axis=1)
     if np.any(norms < 1e-9):
         bad = int(np.argmax(norms < 1e-9))
