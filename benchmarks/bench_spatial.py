@@ -31,10 +31,11 @@ def per_pose_ms(
 ) -> tuple[float, list[float], str]:
     """Median per-pose time [ms], every run's, and the verdict of the last run."""
     import redres
+    from redres.methods import check_method_kind
     from redres.runner import checked
-    from redres.spatial.running import spatial_problem
 
-    problem = spatial_problem(scenario, method)
+    check_method_kind(method, scenario.kind)
+    problem = redres.build_problem(scenario)
     redres.resolve(problem, method)  # warm-up: caches, lazy imports
     times, result = [], None
     for _ in range(repeats):
@@ -42,8 +43,8 @@ def per_pose_ms(
         result = redres.resolve(problem, method)
         times.append((time.perf_counter() - start) / problem.n_poses * 1e3)
     assert result is not None
-    uses_box = redres.methods.get_method(method).uses_step_box
-    result, verification = checked(scenario, result, uses_box)
+    assert result.plan is not None
+    result, verification = checked(scenario, result, result.plan)
     verdict = f"{result.solved_poses}/{result.n_poses} met, verified: {verification.ok}"
     return statistics.median(times), times, verdict
 
@@ -58,7 +59,7 @@ def main() -> None:
     import redres
     from redres.spatial.problem import build_spatial_problem
     from redres.spatial.scenario import SpatialScenario
-    from redres.spatial.scenario_file import SPATIAL_METHODS
+    from redres.methods import methods_for
 
     print(f"machine: {machine()} ({pinned})")
     scenario = redres.load_scenario("panda-circle")
@@ -73,7 +74,7 @@ def main() -> None:
             chain.frames(q)
             runs.append((time.perf_counter() - start) * 1e6)
         print(f"FK (all frames), batch {batch:5d}: median {statistics.median(runs):9.1f} us")
-    methods = [m for m in args.methods.split(",") if m] or list(SPATIAL_METHODS)
+    methods = [m for m in args.methods.split(",") if m] or methods_for("urdf")
     if args.skip_pattern_search and "pattern_search" in methods:
         methods.remove("pattern_search")
     print(f"\npanda-circle ({scenario.n_poses} poses), wall time per pose [ms]:\n")

@@ -66,16 +66,12 @@ def machine() -> str:
 
 def bench_method(scenario: Any, method: str, repeats: int) -> dict[str, Any]:
     import redres
+    from redres.methods import check_method_kind
     from redres.runner import checked
-    from redres.spatial.scenario import SpatialScenario
 
     try:
-        if isinstance(scenario, SpatialScenario):  # refuses the methods it cannot run
-            from redres.spatial.running import spatial_problem
-
-            problem = spatial_problem(scenario, method)
-        else:
-            problem = redres.build_problem(scenario)
+        check_method_kind(method, scenario.kind)  # refuses the methods it cannot run
+        problem = redres.build_problem(scenario)
         redres.resolve(problem, method)  # warm-up: JIT compilation, caches
     except redres.RedresError as error:
         return {"method": method, "error": str(error)}
@@ -87,9 +83,8 @@ def bench_method(scenario: Any, method: str, repeats: int) -> dict[str, Any]:
         results.append(result)
     median = statistics.median(times)
     result = results[times.index(sorted(times)[len(times) // 2])]
-    result, verification = checked(
-        scenario, result, getattr(redres.methods.get_method(method), "uses_step_box", True)
-    )
+    assert result.plan is not None
+    result, verification = checked(scenario, result, result.plan)
     per_pose = np.array([r.wall_time_s for r in result.steps]) if result.steps else np.array([])
     if per_pose.size == 0 or not np.any(per_pose):  # a whole-path method: time per pose
         per_pose = np.full(max(result.n_poses, 1), median / max(result.n_poses, 1))

@@ -14,8 +14,9 @@ from hypothesis import strategies as st
 import redres
 from redres.errors import MissingExtraError, OptionError
 from redres.methods import get_method, make_options, resolve
+from redres.planar.problem import PlanarProblem
+from redres.planar.robot import PlanarRobot
 from redres.problem import Problem
-from redres.robots import PlanarRobot
 from redres.solvers.baselines.extended_jacobian import ExtendedJacobianStepSolver, null_basis
 from redres.solvers.baselines.gradient_projection import GradientProjectionStepSolver
 from redres.solvers.baselines.gradients import (
@@ -167,8 +168,8 @@ class LinearRobot:
         return np.broadcast_to(self.a, np.shape(q)[:-1] + self.a.shape).copy()
 
 
-def linear_problem(a: np.ndarray, norm: redres.scenario.Norm) -> Problem:
-    return Problem(
+def linear_problem(a: np.ndarray, norm: redres.scenario.Norm) -> PlanarProblem:
+    return PlanarProblem(
         robot=LinearRobot(a, np.array([0.1, -0.2, 0.05])),  # type: ignore[arg-type]
         targets=np.array([[0.3, 0.1, 0.2]]),
         initial_joints=np.zeros(4),
@@ -176,8 +177,7 @@ def linear_problem(a: np.ndarray, norm: redres.scenario.Norm) -> Problem:
         min_distance=0.0,
         control_points=np.zeros((0, 2)),
         clearance_links=(),
-        obstacle_centers=np.zeros((0, 2)),
-        obstacle_radii=np.zeros(0),
+        obstacles=(),
         norm=norm,
         step_bounds=np.full(4, 1.0),
     )
@@ -284,7 +284,7 @@ def test_baseline_solves_paper_circle_with_defaults(
     result = resolve(paper_problem, method)
     assert result.success, result.message
     check = redres.verify_trajectory(
-        paper_scenario, result.trajectory, check_box=get_method(method).uses_step_box
+        paper_scenario, result.trajectory, check_box=get_method(method).default_imposes_step_box
     )
     assert check.ok, check.failures
     assert check.min_clearance_m >= paper_scenario.clearance.min_distance

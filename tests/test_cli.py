@@ -113,12 +113,16 @@ def test_methods_say_which_extra_they_need_and_whether_it_is_here(capsys, monkey
 
 
 def test_method_extras_match_the_registry_and_pyproject() -> None:
-    from redres.methods import METHOD_EXTRAS, METHODS, URDF, method_extras
+    from redres.extras import URDF
+    from redres.kinds import KIND_MODULES
+    from redres.methods import METHODS, method_extras
 
     pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
     extras = pyproject["project"]["optional-dependencies"]
-    assert set(METHOD_EXTRAS) <= set(METHODS)
-    for extra in [URDF, *(e for name in METHOD_EXTRAS for e in method_extras(name))]:
+    declared = [e for name in METHODS for e in method_extras(name)]
+    declared += [e for _, kind_extras in KIND_MODULES.values() for e in kind_extras]
+    assert URDF in declared
+    for extra in declared:
         packages = [requirement.split(">")[0].split("=")[0] for requirement in extras[extra.name]]
         assert extra.package in packages, (extra.name, extra.package)
     assert method_extras("slsqp") == ()

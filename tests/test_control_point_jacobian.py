@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from redres.robots import PlanarRobot
+from redres.planar.robot import PlanarRobot
 
 
 def _points(rng: np.random.Generator, n: int) -> np.ndarray:

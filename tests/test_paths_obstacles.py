@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from redres.obstacles import point_clearance, segment_clearance
-from redres.paths import circle_path, line_path
+from redres.planar.obstacles import point_clearance, segment_clearance
+from redres.planar.paths import circle_path, line_path
 
 
 def test_circle_path_follows_eq_8() -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import redres
-from redres import scalar_check
+from redres.planar import scalar_check
 from tests.helpers import paper_text
 
 
@@ -20,7 +20,7 @@ def problems() -> list[redres.Problem]:
     )
     text += "\n[[obstacles]]\ncenter = [0.1, 0.15]\nradius = 0.02\n"
     links = redres.build_problem(redres.parse_scenario(text))
-    bare = dataclasses.replace(paper, obstacle_centers=np.zeros((0, 2)), obstacle_radii=np.zeros(0))
+    bare = dataclasses.replace(paper, obstacles=())
     seven = redres.PlanarRobot(np.linspace(0.05, 0.11, 7), np.array([0.01, -0.02]))
     return [paper, links, bare, dataclasses.replace(links, robot=seven)]
 

@@ -40,7 +40,7 @@ def variants() -> Iterator[tuple[str, Problem]]:
     yield "limits", dataclasses.replace(paper, robot=limited)
     yield (
         "no-obstacles",
-        dataclasses.replace(paper, obstacle_centers=np.zeros((0, 2)), obstacle_radii=np.zeros(0)),
+        dataclasses.replace(paper, obstacles=()),
     )
     five = redres.PlanarRobot(np.array([0.12, 0.1, 0.1, 0.08, 0.05]))
     targets = five.end_effector_pose(np.random.default_rng(5).uniform(-3, 3, (6, 5)))

@@ -15,7 +15,6 @@ from redres.runner import run_scenario
 from redres.scenario_file import builtin_text, parse_scenario
 from redres.solvers.baselines.gradient_projection import GradientProjectionStepSolver
 from redres.solvers.baselines.gradients import (
-    FirstOrderModel,
     clearance_jacobian,
     null_space_projector,
     task_error,
@@ -45,11 +44,15 @@ def random_configurations(problem: SpatialProblem, rng: np.random.Generator, k: 
     return rng.uniform(limits[:, 0], limits[:, 1], (k, problem.n_joints))
 
 
-def test_the_spatial_problem_is_a_first_order_model(
+def test_both_kinds_state_a_first_order_model_of_their_own_size(
     problem: SpatialProblem, paper_problem: redres.Problem
 ) -> None:
-    assert isinstance(problem, FirstOrderModel)
-    assert not isinstance(paper_problem, FirstOrderModel)
+    q = problem.initial_joints
+    assert problem.task_residual(q, problem.targets[0]).shape == (6,)
+    assert problem.task_jacobian(q).shape == (6, problem.n_joints)
+    p = paper_problem.initial_joints
+    assert paper_problem.task_residual(p, paper_problem.targets[0]).shape == (3,)
+    assert paper_problem.task_jacobian(p).shape == (3, paper_problem.n_joints)
 
 
 @pytest.mark.parametrize("free_axis", [False, True])
@@ -127,7 +130,8 @@ def test_baseline_meets_panda_circle_and_verifies_from_its_file(
     run = run_scenario(scenario, method, out_dir=tmp_path)
     assert run.result.success, run.result.message
     trajectory = read_trajectory(tmp_path / "trajectory.csv")
-    uses_box = redres.methods.get_method(method).uses_step_box
+    assert run.result.plan is not None
+    uses_box = run.result.plan.imposes_step_box
     check = verify_spatial_trajectory(scenario, trajectory, check_box=uses_box)
     assert check.ok, check.failures[:3]
     assert check.poses_checked == scenario.n_poses

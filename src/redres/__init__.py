@@ -13,10 +13,13 @@ scenario as ``redres run`` does (its method, options and seed, verification, fil
 """
 
 from redres.errors import RedresError, ScenarioError, UnknownNameError
-from redres.methods import method_names, resolve
-from redres.problem import Problem, StepProblem, build_problem
+from redres.kinds import build_problem
+from redres.methods import method_names, plan_run, resolve
+from redres.plan import RunPlan
+from redres.planar.robot import PlanarRobot
+from redres.problem import Problem, StepProblem
 from redres.result import Result, Status, StepRecord
-from redres.robots import PlanarRobot, Robot
+from redres.robots import Robot
 from redres.runner import run_scenario
 from redres.scenario import Scenario
 from redres.scenario_file import builtin_names, load_scenario, parse_scenario
@@ -30,6 +33,7 @@ __all__ = [
     "RedresError",
     "Result",
     "Robot",
+    "RunPlan",
     "Scenario",
     "ScenarioError",
     "Status",
@@ -42,6 +46,7 @@ __all__ = [
     "load_scenario",
     "method_names",
     "parse_scenario",
+    "plan_run",
     "resolve",
     "run_scenario",
     "verify_result",

@@ -29,7 +29,7 @@ from redres.io.atomic import write_text_atomic
 from redres.io.json_text import json_text
 from redres.io.trajectory import read_trajectory
 from redres.methods import get_method, method_names
-from redres.runner import run_scenario
+from redres.runner import plan_scenario_run, run_scenario
 from redres.scenario import Scenario
 from redres.verify import verify_trajectory
 
@@ -90,9 +90,20 @@ def _finite(value: float) -> float | None:
 
 
 def error_row(
-    scenario: Scenario, method: str, out_dir: Path, error: BaseException, wall_time_s: float | None
+    scenario: Scenario,
+    method: str,
+    out_dir: Path,
+    error: BaseException,
+    wall_time_s: float | None,
+    uses_step_box: bool | None = None,
 ) -> CompareRow:
-    """The row of a method that raised (or whose worker died) instead of returning a result."""
+    """The row of a method that raised (or whose worker died) instead of returning a result.
+
+    ``uses_step_box``: what the run's plan said, when it got that far (else the method's
+    default options decide).
+    """
+    if uses_step_box is None:
+        uses_step_box = get_method(method).default_imposes_step_box
     return CompareRow(
         method=method,
         success=False,
@@ -107,7 +118,7 @@ def error_row(
         function_evaluations=None,
         wall_time_s=wall_time_s,
         verified=False,
-        uses_step_box=get_method(method).uses_step_box,
+        uses_step_box=uses_step_box,
         reason=f"{type(error).__name__}: {error}",
         out_dir=str(out_dir),
     )
@@ -124,18 +135,22 @@ def compare_method(
     """Run one method into ``out_dir`` and build its row from the written trajectory.
 
     ``options`` replaces the method's options (``None``: the scenario's for its own method,
-    the defaults for the others, as :func:`redres.runner.run_scenario` does).
+    the defaults for the others). The run's settings are decided once, as
+    :func:`redres.runner.run_scenario` decides them, and the re-verification checks the step
+    box exactly when that plan imposed it.
     """
-    uses_box = get_method(method).uses_step_box
     for name in RUN_FILES:
         (out_dir / name).unlink(missing_ok=True)
     start = time.perf_counter()
+    uses_box: bool | None = None
     try:
-        run = run_scenario(scenario, method, options, out_dir=out_dir, keep_going=keep_going)
+        plan = plan_scenario_run(scenario, method, options, keep_going=keep_going)
+        uses_box = plan.imposes_step_box
+        run = run_scenario(scenario, out_dir=out_dir, plan=plan)
         trajectory = read_trajectory(out_dir / "trajectory.csv")
-        check = verify_trajectory(scenario, trajectory, check_box=uses_box)
+        check = verify_trajectory(scenario, trajectory, check_box=plan.imposes_step_box)
     except Exception as error:  # a crashing method is a row of the comparison, not its end
-        return error_row(scenario, method, out_dir, error, time.perf_counter() - start)
+        return error_row(scenario, method, out_dir, error, time.perf_counter() - start, uses_box)
     steps = np.diff(trajectory, axis=0)
     success = run.result.success and check.ok
     reason = ""
@@ -159,7 +174,7 @@ def compare_method(
         function_evaluations=run.result.function_evaluations,
         wall_time_s=run.result.wall_time_s,
         verified=check.ok,
-        uses_step_box=uses_box,
+        uses_step_box=plan.imposes_step_box,
         reason=reason,
         out_dir=str(out_dir),
     )

@@ -6,14 +6,16 @@ a runner. An unknown method or option is an error listing the valid names.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
-import importlib.util
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from redres.errors import MissingExtraError, UnknownNameError
+from redres.errors import MissingExtraError, UnknownNameError, UnsupportedRobotError
+from redres.extras import Extra
 from redres.options import build_options
+from redres.plan import OptionsSource, RunPlan
 from redres.problem import Problem
 from redres.result import Result
 
@@ -33,57 +35,62 @@ class RunSettings:
     on_step: Callable[[Result], None] | None = None
 
 
+StepBoxRule = Callable[[Any], bool]
+"""Whether a method imposes the per-step box, given its options."""
+
+
+def always(options: Any) -> bool:
+    """The method always imposes the per-step box (the search box of every step)."""
+    return True
+
+
+def never(options: Any) -> bool:
+    """The method never imposes the per-step box."""
+    return False
+
+
+def when_asked(options: Any) -> bool:
+    """The method imposes the per-step box when its ``use_step_box`` option is set."""
+    return bool(options.use_step_box)
+
+
 @dataclass(frozen=True)
 class Method:
-    """A registered method: its options type and how to run it."""
-
-    name: str
-    options_type: type
-    run: Callable[[Problem, Any, RunSettings], Result]
-    summary: str
-    uses_step_box: bool = True
-    """Whether the method imposes the per-step box (verification checks it only then)."""
-
-
-@dataclass(frozen=True)
-class Extra:
-    """An optional dependency of a method: ``pip install 'redres[name]'`` provides ``package``.
+    """A registered method: its options type, how to run it, and what it takes.
 
     Attributes:
-        name: the extra's name in ``pyproject.toml``.
-        package: the module it installs (checked with :func:`importlib.util.find_spec`).
-        required: the method cannot run without it; ``False``: it only runs faster with it.
-        purpose: what the package does for the method.
+        name: the method's name (``resolve(..., method=name)``).
+        options_type: the options dataclass.
+        run: the solver entry point ``(problem, options, settings)``; it is only handed
+            problems of the kinds it declares, so it may type them as that kind's problem.
+        summary: one line for ``redres methods``.
+        kinds: the robot kinds it solves (:mod:`redres.kinds`); others are refused up front.
+        extras: the optional dependencies it uses (required or only faster with them).
+        step_box: whether it imposes the per-step box for given options (:func:`always`,
+            :func:`never`, :func:`when_asked`); the verifier checks the box exactly then.
     """
 
     name: str
-    package: str
-    required: bool
-    purpose: str
+    options_type: type
+    run: Callable[[Any, Any, RunSettings], Result]
+    summary: str
+    kinds: frozenset[str] = frozenset({"planar"})
+    extras: tuple[Extra, ...] = ()
+    step_box: StepBoxRule = always
+
+    def imposes_step_box(self, options: Any) -> bool:
+        """Whether a run with ``options`` (the options dataclass) imposes the per-step box."""
+        return bool(self.step_box(options))
 
     @property
-    def installed(self) -> bool:
-        """Whether ``package`` can be imported here (looked up, not imported)."""
-        return importlib.util.find_spec(self.package) is not None
+    def default_imposes_step_box(self) -> bool:
+        """Whether a run with the default options imposes the per-step box."""
+        return self.imposes_step_box(self.options_type())
 
+    def takes(self, kind: str) -> bool:
+        """Whether the method solves robots of ``kind``."""
+        return kind in self.kinds
 
-FAST = Extra("fast", "numba", required=False, purpose="compiles the planar kernel")
-FAST_SELF_MOTION = Extra(
-    "fast", "numba", required=False, purpose="compiles the self-motion sampling and Viterbi"
-)
-URDF = Extra("urdf", "yourdfpy", required=True, purpose="loads URDF robots")
-"""What every spatial scenario needs, whichever method solves it."""
-
-METHOD_EXTRAS: dict[str, tuple[Extra, ...]] = {
-    "genetic": (Extra("ga", "pymoo", required=True, purpose="runs the genetic algorithm"),),
-    "sampled_dynamic_programming": (URDF,),  # it solves spatial arms only
-    "pattern_search": (FAST,),
-    "reduced_pattern_search": (FAST,),
-    "self_motion": (FAST_SELF_MOTION,),
-    "dynamic_programming": (FAST_SELF_MOTION,),
-}
-"""The extras each method uses, by method name (kept here so the solver modules stay as they
-are); a method not listed needs only the core dependencies."""
 
 METHODS: dict[str, Method] = {}
 
@@ -99,8 +106,26 @@ def method_names() -> list[str]:
 
 def method_extras(name: str) -> tuple[Extra, ...]:
     """The optional dependencies of method ``name`` (empty: the core ones suffice)."""
-    get_method(name)
-    return METHOD_EXTRAS.get(name, ())
+    return get_method(name).extras
+
+
+def methods_for(kind: str) -> list[str]:
+    """The names of the methods that solve robots of ``kind``, sorted."""
+    return [name for name in method_names() if METHODS[name].takes(kind)]
+
+
+def check_method_kind(name: str, kind: str) -> None:
+    """Refuse, before any work, a method that cannot solve robots of ``kind``."""
+    if not get_method(name).takes(kind):
+        raise UnsupportedRobotError(
+            f"method {name!r} cannot handle a {kind_label(kind)} arm; use one of: "
+            + ", ".join(methods_for(kind))
+        )
+
+
+def kind_label(kind: str) -> str:
+    """How messages name a robot kind."""
+    return "spatial (URDF)" if kind == "urdf" else kind
 
 
 def require_extras(name: str) -> None:
@@ -122,6 +147,53 @@ def make_options(method: str, options: Mapping[str, Any] | None = None) -> Any:
     return build_options(spec.options_type, options or {}, method)
 
 
+def plan_run(
+    method: str,
+    options: Mapping[str, Any] | Any | None = None,
+    *,
+    file_method: str | None = None,
+    file_options: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    keep_going: bool = False,
+) -> RunPlan:
+    """Decide a run's settings once (:class:`~redres.plan.RunPlan`).
+
+    Args:
+        method: one of :func:`method_names`.
+        options: the caller's options (by name, or the options dataclass); they replace the
+            file's. ``None``: the file's ``[solver.options]`` when ``method`` is the file's
+            own method, else the method's defaults.
+        file_method, file_options: the scenario file's ``[solver]`` method and options.
+        seed: seed for the method's random generator.
+        keep_going: carry on past poses that cannot be met.
+    """
+    spec = get_method(method)
+    if options is not None and not isinstance(options, Mapping | spec.options_type):
+        raise TypeError(
+            f"options must map option names to values (or be {spec.options_type.__name__}), "
+            f"not {options!r}"
+        )
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise TypeError(f"seed must be a non-negative integer, not {seed!r}")
+    source: OptionsSource
+    chosen: Any
+    if options is not None:
+        source, chosen = "given", options
+    elif method == file_method and file_options:
+        source, chosen = "file", file_options
+    else:
+        source, chosen = "defaults", {}
+    opts: Any = build_options(spec.options_type, chosen, method)
+    return RunPlan(
+        method=method,
+        options=opts,
+        options_source=source,
+        seed=seed,
+        imposes_step_box=spec.imposes_step_box(opts),
+        keep_going=keep_going,
+    )
+
+
 def resolve(
     problem: Problem,
     method: str = "pattern_search",
@@ -130,32 +202,35 @@ def resolve(
     seed: int = 0,
     keep_going: bool = False,
     on_step: Callable[[Result], None] | None = None,
+    plan: RunPlan | None = None,
 ) -> Result:
     """Resolve the redundancy of ``problem`` with ``method``.
 
     Args:
-        problem: the whole-path problem (see :func:`redres.problem.build_problem`).
+        problem: the whole-path problem (see :func:`redres.build_problem`).
         method: one of :func:`method_names`.
         options: method options by name (see each method's options dataclass).
         seed: seed for the method's random generator.
         keep_going: carry on past poses that cannot be met.
         on_step: callback with the partial result after each pose.
+        plan: the run's settings decided beforehand (:func:`plan_run`); it replaces
+            ``method``, ``options``, ``seed`` and ``keep_going``.
+
+    Returns:
+        The result, carrying its :class:`~redres.plan.RunPlan` (``result.plan``).
     """
-    spec = get_method(method)
+    if plan is None:
+        plan = plan_run(method, options, seed=seed, keep_going=keep_going)
+    spec = get_method(plan.method)
     if not isinstance(problem, Problem):
         raise TypeError(
             f"resolve takes a Problem (redres.build_problem(scenario)), not "
             f"{type(problem).__name__}; redres.run_scenario(scenario) runs a scenario as a whole"
         )
-    if options is not None and not isinstance(options, Mapping | spec.options_type):
-        raise TypeError(
-            f"options must map option names to values (or be {spec.options_type.__name__}), "
-            f"not {options!r}"
-        )
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise TypeError(f"seed must be a non-negative integer, not {seed!r}")
-    opts: Any = build_options(spec.options_type, options or {}, method)
-    return spec.run(problem, opts, RunSettings(seed, keep_going, on_step))
+    check_method_kind(plan.method, problem.kind)
+    settings = RunSettings(plan.seed, plan.keep_going, on_step)
+    result = spec.run(problem, plan.options, settings)
+    return dataclasses.replace(result, plan=plan)
 
 
 # Each module registers its methods when imported; they import this module, so they are loaded

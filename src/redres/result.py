@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from redres.plan import RunPlan
 from redres.robots.base import FloatArray
 
 
@@ -68,6 +69,8 @@ class Result:
         function_evaluations: total evaluations of the objective/constraints (or FK calls).
         wall_time_s: total wall time [s].
         info: method-specific figures (e.g. a resolution and its convergence check).
+        plan: the run's settings (:class:`~redres.plan.RunPlan`), attached by
+            :func:`redres.methods.resolve`; ``None`` for a result built by hand.
     """
 
     method: str
@@ -80,6 +83,7 @@ class Result:
     function_evaluations: int = 0
     wall_time_s: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
+    plan: RunPlan | None = field(default=None, repr=False)
 
     @property
     def success(self) -> bool:

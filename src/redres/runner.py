@@ -17,11 +17,11 @@ from typing import Any
 from redres.io.atomic import write_text_atomic
 from redres.io.summary import summary_dict, summary_json
 from redres.io.trajectory import steps_csv, write_trajectory
-from redres.methods import get_method, make_options, resolve
-from redres.problem import build_problem
+from redres.kinds import kind_of
+from redres.methods import check_method_kind, plan_run, resolve
+from redres.plan import RunPlan
 from redres.result import Result, Status
 from redres.scenario import Scenario
-from redres.spatial.scenario import SpatialScenario
 from redres.verify import Verification, verify_result
 
 CHECKPOINT_INTERVAL_S = 1.0
@@ -44,11 +44,12 @@ def options_as_dict(options: Any) -> dict[str, Any]:
     return {}
 
 
-def checked(
-    scenario: Scenario, result: Result, check_box: bool = True
-) -> tuple[Result, Verification]:
-    """The result with its status downgraded to ``rejected`` if the verification fails."""
-    verification = verify_result(scenario, result, check_box=check_box)
+def checked(scenario: Scenario, result: Result, plan: RunPlan) -> tuple[Result, Verification]:
+    """The result with its status downgraded to ``rejected`` if the verification fails.
+
+    The step box is checked exactly when ``plan`` says the method imposed it.
+    """
+    verification = verify_result(scenario, result, check_box=plan.imposes_step_box)
     if result.success and not verification.ok:
         result = dataclasses.replace(
             result,
@@ -58,44 +59,30 @@ def checked(
     return result, verification
 
 
-def settings_header(scenario: Scenario, method: str, own_options: bool) -> str:
+def settings_header(scenario: Scenario, plan: RunPlan) -> str:
     """The comment heading ``scenario.toml`` when the run did not use the file's ``[solver]``.
 
-    That is when ``method`` is not the file's own, or the run was given other options
-    (``own_options`` false, as in a sweep); ``summary.json`` holds the options used.
+    That is when the plan's method is not the file's own, or the run was given other options
+    (as in a sweep or with ``--set``); ``summary.json`` holds the options used.
     """
-    if method == scenario.solver.method and own_options:
+    if plan.runs_file_settings(scenario.solver.method):
         return ""
     return (
-        f"# redres ran this scenario with method {method} and the options in summary.json;\n"
-        f"# the [solver] table below is the file's own (method {scenario.solver.method!r}).\n\n"
+        f"# redres ran this scenario with method {plan.method} and the options in "
+        f"summary.json;\n# the [solver] table below is the file's own (method "
+        f"{scenario.solver.method!r}).\n\n"
     )
 
 
-def write_scenario_copy(
-    out_dir: Path, scenario: Scenario, method: str, own_options: bool = True
-) -> None:
-    """Write the scenario's TOML (and its poses CSV) into the result folder as ``scenario.toml``.
+def write_scenario_copy(out_dir: Path, scenario: Scenario, plan: RunPlan) -> None:
+    """Write the scenario's TOML (and the files it names) into the result folder as
+    ``scenario.toml``, through the scenario's kind.
 
     With it a result folder is self-contained: ``redres plot`` and ``redres report`` rebuild
-    the scenario from the folder alone. When ``method`` is not the file's own, a comment at the
-    top says which method ran.
+    the scenario from the folder alone. When the run did not use the file's ``[solver]``, a
+    comment at the top says which method ran.
     """
-    header = settings_header(scenario, method, own_options)
-    if isinstance(scenario, SpatialScenario):
-        from redres.spatial.running import write_spatial_scenario_copy
-
-        write_spatial_scenario_copy(out_dir, scenario, header)
-        return
-    write_text_atomic(out_dir / "scenario.toml", header + scenario.text)
-    if scenario.poses_file is not None:
-        for line in scenario.text.splitlines():
-            key, _, value = line.partition("=")
-            if key.strip() == "file":
-                relative = value.split("#")[0].strip().strip("\"'")
-                if not Path(relative).is_absolute():
-                    source = Path(scenario.poses_file).read_text(encoding="utf-8")
-                    write_text_atomic(out_dir / relative, source)
+    kind_of(scenario).copy_files(out_dir, scenario, settings_header(scenario, plan))
 
 
 def write_outputs(out_dir: Path, run: Run) -> None:
@@ -103,6 +90,26 @@ def write_outputs(out_dir: Path, run: Run) -> None:
     write_trajectory(out_dir / "trajectory.csv", run.result.trajectory)
     write_text_atomic(out_dir / "steps.csv", steps_csv(run.result.steps))
     write_text_atomic(out_dir / "summary.json", summary_json(run.summary))
+
+
+def plan_scenario_run(
+    scenario: Scenario,
+    method: str | None = None,
+    options: Mapping[str, Any] | None = None,
+    *,
+    keep_going: bool = False,
+) -> RunPlan:
+    """The settings of a run of ``scenario``: ``method`` (default: the file's) with
+    ``options`` (default: the file's for its own method, else the method's defaults), the
+    file's seed, and whether the step box is imposed."""
+    return plan_run(
+        method or scenario.solver.method,
+        options,
+        file_method=scenario.solver.method,
+        file_options=scenario.solver.options,
+        seed=scenario.seed,
+        keep_going=keep_going,
+    )
 
 
 def run_scenario(
@@ -113,28 +120,21 @@ def run_scenario(
     out_dir: str | os.PathLike[str] | None = None,
     keep_going: bool = False,
     on_progress: Callable[[Result], None] | None = None,
+    plan: RunPlan | None = None,
 ) -> Run:
     """Solve ``scenario`` with ``method`` (default: the scenario's), verify, and write files.
+
+    The run's settings are decided once (:func:`plan_scenario_run`, or ``plan`` when the
+    caller decided them) and travel on the result (``run.result.plan``).
 
     With ``out_dir``, partial outputs are written at most every ``CHECKPOINT_INTERVAL_S`` while
     the method runs, so an interrupted run leaves its last complete state on disk.
     """
-    method = method or scenario.solver.method
-    spec = get_method(method)
-    problem = None
-    if isinstance(scenario, SpatialScenario):  # refuse unsupported methods before any work
-        from redres.spatial.running import spatial_problem
-
-        problem = spatial_problem(scenario, method)
-    opts_source = (
-        options
-        if options is not None
-        else (scenario.solver.options if method == scenario.solver.method else {})
-    )
-    opts = make_options(method, opts_source)
-    options_dict = options_as_dict(opts)
-    # A method that can impose the box on request (use_step_box) is checked against it then.
-    check_box = bool(getattr(opts, "use_step_box", spec.uses_step_box))
+    if plan is None:
+        plan = plan_scenario_run(scenario, method, options, keep_going=keep_going)
+    check_method_kind(plan.method, scenario.kind)  # refuse before any work
+    problem = kind_of(scenario).build_problem(scenario)
+    options_dict = plan.options_dict
     last_write = [time.monotonic()]
     folder = None if out_dir is None else Path(out_dir)
     copied = [False]
@@ -145,12 +145,12 @@ def run_scenario(
         # scenario.toml goes with the first outputs, not before the solve: a run that fails
         # before its first pose (a missing extra, a refused arm) leaves the folder as it was.
         if not copied[0]:
-            write_scenario_copy(folder, scenario, method, own_options=options is None)
+            write_scenario_copy(folder, scenario, plan)
             copied[0] = True
         write_outputs(folder, run)
 
     def make_run(result: Result) -> Run:
-        result, verification = checked(scenario, result, check_box)
+        result, verification = checked(scenario, result, plan)
         return Run(
             scenario,
             result,
@@ -170,14 +170,7 @@ def run_scenario(
             write(make_run(stopped))
             last_write[0] = time.monotonic()
 
-    result = resolve(
-        build_problem(scenario) if problem is None else problem,
-        method,
-        opts,
-        seed=scenario.seed,
-        keep_going=keep_going,
-        on_step=on_step,
-    )
+    result = resolve(problem, plan=plan, on_step=on_step)
     run = make_run(result)
     write(run)
     return run

@@ -1,36 +1,41 @@
 """A scenario: the robot, the path, the obstacles, the tolerances and the solver settings.
 
-A :class:`Scenario` is plain data as read from a file, with angles converted to radians. The
-numerical core turns it into a :class:`~redres.problem.Problem`; the independent verifier in
-:mod:`redres.verify` reads it directly and shares nothing else with the solvers.
+A :class:`Scenario` is plain data as read from a file, with angles converted to radians. Each
+robot kind (:mod:`redres.kinds`) has its own: :class:`redres.planar.scenario.PlanarScenario`
+and :class:`redres.spatial.scenario.SpatialScenario`, siblings over this base, which holds what
+every kind shares (the path's targets, the solver table, the seed, the file's text). The kind
+turns it into a :class:`~redres.problem.Problem`; its independent verifier reads it directly
+and shares nothing else with the solvers.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
-from redres.obstacles import CircleObstacle
 from redres.robots.base import FloatArray
 
 Norm = Literal[1, 2, "inf"]
 
 
-@dataclass(frozen=True)
-class RobotSpec:
-    """A planar arm: link lengths [m], base [m], initial joints [rad], optional limits [rad]."""
-
-    link_lengths: tuple[float, ...]
-    base: tuple[float, float]
-    initial_joints: tuple[float, ...]
-    joint_limits: tuple[tuple[float, float], ...] | None = None
-    kind: Literal["planar"] = "planar"
+class RobotDescription(Protocol):
+    """What every kind's robot table provides (planar link lengths, a URDF chain, ...)."""
 
     @property
-    def n_joints(self) -> int:
-        return len(self.link_lengths)
+    def kind(self) -> str:
+        """The robot kind's name (:mod:`redres.kinds`)."""
+        ...
+
+    @property
+    def n_joints(self) -> int: ...
+
+    @property
+    def initial_joints(self) -> tuple[float, ...]:
+        """Configuration before pose 1 [rad] (or [m] for prismatic joints)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -68,16 +73,17 @@ class SolverSpec:
 
 @dataclass(frozen=True)
 class Scenario:
-    """Everything a run needs; ``targets`` holds poses 1..N as rows ``(x [m], y [m], phi [rad])``.
+    """Everything a run needs; ``targets`` holds poses 1..N, one row each, in the kind's pose
+    layout (planar: ``(x [m], y [m], phi [rad])``).
 
     Built by :func:`redres.scenario_file.load_scenario`.
     """
 
     name: str
-    robot: RobotSpec
+    robot: RobotDescription
     targets: FloatArray
     tolerance: ToleranceSpec
-    obstacles: tuple[CircleObstacle, ...]
+    obstacles: tuple[object, ...]
     clearance: ClearanceSpec
     solver: SolverSpec
     seed: int = 0
@@ -93,8 +99,12 @@ class Scenario:
 
     def with_solver(self, **changes: Any) -> Scenario:
         """A copy with some solver settings replaced (``method``, ``norm``, ...)."""
-        solver = SolverSpec(**{**self.solver.__dict__, **changes})
-        return Scenario(**{**self.__dict__, "solver": solver})
+        return dataclasses.replace(self, solver=dataclasses.replace(self.solver, **changes))
 
     def initial_joints(self) -> FloatArray:
         return np.asarray(self.robot.initial_joints, dtype=float)
+
+    @property
+    def kind(self) -> str:
+        """The robot kind's name (:mod:`redres.kinds`)."""
+        return self.robot.kind

@@ -1,178 +1,20 @@
-"""Independent verification of a trajectory against its scenario.
+"""Independent verification of a trajectory against its scenario: the front door.
 
-Everything here is computed from the trajectory array and the :class:`~redres.scenario.Scenario`
-alone, with its own forward kinematics and distances written out plainly, and shares no code
-with the robot models or solvers. A result is only called a success when this check accepts it.
+Each robot kind (:mod:`redres.kinds`) brings its own verifier, computed from the trajectory
+array and the scenario alone, with its own forward kinematics and distances, sharing no code
+with the robot models or solvers. A result is only called a success when this check accepts
+it. Whether the per-step box is checked comes from the run's
+:class:`~redres.plan.RunPlan` (``result.plan``), decided once when the run was set up.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
-from typing import Protocol
-
 import numpy as np
 
+from redres.kinds import kind_of
 from redres.result import Result
 from redres.scenario import Scenario
-
-# Rounding slack of the comparisons: far below any tolerance a user can mean (1 nm, 1e-9 rad).
-SLACK = 1e-9
-
-
-@dataclass(frozen=True)
-class Verification:
-    """Per-pose figures and the verdict.
-
-    Attributes:
-        ok: every checked pose within tolerance, clearance, bounds and box, and no pose missing.
-        poses_checked: number of trajectory rows after the initial one.
-        max_position_error_m: largest per-axis position error over the poses [m].
-        max_orientation_error_rad: largest wrapped orientation error [rad].
-        min_clearance_m: smallest clearance of control points (and links) [m].
-        max_step_ratio: largest |Δq_j| / Δθ_j over steps and joints (≤ 1 inside the box).
-        failures: one line per violated check.
-        per_pose_clearance_m: smallest clearance at each pose.
-    """
-
-    ok: bool
-    poses_checked: int
-    max_position_error_m: float
-    max_orientation_error_rad: float
-    min_clearance_m: float
-    max_step_ratio: float
-    failures: tuple[str, ...] = ()
-    per_pose_clearance_m: tuple[float, ...] = field(default=(), repr=False)
-
-
-def _joint_points(
-    lengths: list[float], base: tuple[float, float], q: list[float]
-) -> list[tuple[float, float]]:
-    points = [base]
-    x, y, angle = base[0], base[1], 0.0
-    for length, joint in zip(lengths, q, strict=True):
-        angle += joint
-        x += length * math.cos(angle)
-        y += length * math.sin(angle)
-        points.append((x, y))
-    return points
-
-
-def _dist_point_circle(p: tuple[float, float], c: tuple[float, float], r: float) -> float:
-    return math.hypot(p[0] - c[0], p[1] - c[1]) - r
-
-
-def _dist_segment_circle(
-    a: tuple[float, float], b: tuple[float, float], c: tuple[float, float], r: float
-) -> float:
-    abx, aby = b[0] - a[0], b[1] - a[1]
-    length2 = abx * abx + aby * aby
-    t = 0.0 if length2 == 0 else ((c[0] - a[0]) * abx + (c[1] - a[1]) * aby) / length2
-    t = min(1.0, max(0.0, t))
-    return _dist_point_circle((a[0] + t * abx, a[1] + t * aby), c, r)
-
-
-def check_step_box(
-    trajectory: np.ndarray, bounds: tuple[float, ...] | None
-) -> tuple[float, list[str]]:
-    """Largest |Δq_j| / Δθ_j over the steps, and a line per violation (the first five).
-
-    Args:
-        trajectory: joint rows ``(k + 1, n)`` [rad].
-        bounds: per-step half-widths Δθ [rad], or ``None`` (no box: ratio 0, no failures).
-    """
-    if bounds is None or trajectory.shape[0] < 2:
-        return 0.0, []
-    steps = np.abs(np.diff(trajectory, axis=0))
-    limit = np.asarray(bounds, dtype=float)
-    failures = [
-        f"step {i + 1}: joint {j + 1} moved {math.degrees(steps[i, j]):.3g} deg > "
-        f"{math.degrees(bounds[j]):g} deg"
-        for i, j in np.argwhere(steps > limit + SLACK)[:5]
-    ]
-    return float(np.max(steps / limit)), failures
-
-
-def unusable(message: str) -> Verification:
-    """The verdict on a trajectory that cannot be checked at all (wrong shape)."""
-    return Verification(False, 0, math.inf, math.inf, -math.inf, math.inf, (message,))
-
-
-def row_failures(
-    traj: np.ndarray, initial_joints: tuple[float, ...], n_poses: int, expect_complete: bool
-) -> list[str]:
-    """What is wrong with the rows themselves: non-finite values, row 0, their number."""
-    failures = []
-    if not np.all(np.isfinite(traj)):
-        failures.append("trajectory has non-finite values")
-    if np.max(np.abs(traj[0] - np.asarray(initial_joints))) > SLACK:
-        failures.append("row 0 is not the initial joints")
-    poses = traj.shape[0] - 1
-    if poses > n_poses:
-        failures.append(f"{poses} poses but the path has {n_poses}")
-    elif expect_complete and poses < n_poses:
-        failures.append(f"only {poses} of {n_poses} poses")
-    return failures
-
-
-class Tolerance(Protocol):
-    """A pose tolerance: planar (per axis) and spatial (distance) scenarios both have one."""
-
-    @property
-    def position(self) -> float: ...  # [m]
-
-    @property
-    def orientation(self) -> float: ...  # [rad]
-
-
-@dataclass
-class PoseFigures:
-    """The running figures of a verification, pose after pose."""
-
-    failures: list[str]
-    max_position_error_m: float = 0.0
-    max_orientation_error_rad: float = 0.0
-    min_clearance_m: float = math.inf
-    per_pose_clearance_m: list[float] = field(default_factory=list)
-
-    def add_errors(
-        self, pose: int, position_m: float, orientation_rad: float, tolerance: Tolerance
-    ) -> None:
-        """Record the pose's errors [m, rad], and a failure for each above its tolerance."""
-        self.max_position_error_m = max(self.max_position_error_m, position_m)
-        self.max_orientation_error_rad = max(self.max_orientation_error_rad, orientation_rad)
-        eps_pos, eps_rot = tolerance.position, tolerance.orientation
-        if position_m > eps_pos + SLACK:
-            self.failures.append(f"pose {pose}: position error {position_m:.3g} m > {eps_pos:g} m")
-        if orientation_rad > eps_rot + SLACK:
-            self.failures.append(
-                f"pose {pose}: orientation error {math.degrees(orientation_rad):.3g} deg > "
-                f"{math.degrees(eps_rot):g} deg"
-            )
-
-    def add_clearance(self, pose: int, clearance_m: float, d0_m: float) -> None:
-        """Record the pose's smallest clearance; a failure if it is below d0."""
-        self.per_pose_clearance_m.append(clearance_m)
-        self.min_clearance_m = min(self.min_clearance_m, clearance_m)
-        if clearance_m < d0_m - SLACK:
-            self.failures.append(f"pose {pose}: clearance {clearance_m:.4g} m < d0 {d0_m:g} m")
-
-    def verdict(
-        self, traj: np.ndarray, step_bounds: tuple[float, ...] | None, check_box: bool
-    ) -> Verification:
-        """The verification, with the step box checked when ``check_box``."""
-        ratio, box_failures = check_step_box(traj, step_bounds)
-        failures = self.failures + (box_failures if check_box else [])
-        return Verification(
-            ok=not failures,
-            poses_checked=traj.shape[0] - 1,
-            max_position_error_m=self.max_position_error_m,
-            max_orientation_error_rad=self.max_orientation_error_rad,
-            min_clearance_m=self.min_clearance_m,
-            max_step_ratio=ratio,
-            failures=tuple(failures),
-            per_pose_clearance_m=tuple(self.per_pose_clearance_m),
-        )
+from redres.verification import SLACK, PoseFigures, Verification, row_failures, unusable
 
 
 def verify_trajectory(
@@ -184,66 +26,17 @@ def verify_trajectory(
 ) -> Verification:
     """Check a trajectory ``(k + 1, n)`` (row 0 the initial joints) against ``scenario``.
 
-    A URDF scenario is checked by :func:`redres.spatial.verify.verify_spatial_trajectory`
-    (forward kinematics of yourdfpy, the ``urdf`` extra).
-
     Args:
         scenario: the scenario the trajectory claims to solve.
         trajectory: joint rows [rad].
-        check_box: check every step against the scenario's ``step_bounds_deg``. Methods that
-            do not impose the box (``redres.methods.get_method(name).uses_step_box`` false:
-            gradient_projection, self_motion, ...) are checked with ``False``;
-            :func:`verify_result` picks it from the result's method.
+        check_box: check every step against the scenario's ``step_bounds_deg``. A run's
+            :class:`~redres.plan.RunPlan` says whether its method imposed the box
+            (``plan.imposes_step_box``); :func:`verify_result` reads it from the result.
         expect_complete: fail if fewer than ``scenario.n_poses`` poses are present.
     """
-    from redres.spatial.scenario import SpatialScenario
-
-    if isinstance(scenario, SpatialScenario):
-        from redres.spatial.verify import verify_spatial_trajectory
-
-        return verify_spatial_trajectory(
-            scenario, trajectory, check_box=check_box, expect_complete=expect_complete
-        )
-    traj = np.asarray(trajectory, dtype=float)
-    robot = scenario.robot
-    lengths = list(robot.link_lengths)
-    n = len(lengths)
-    if traj.ndim != 2 or traj.shape[1] != n or traj.shape[0] < 1:
-        return unusable(f"trajectory shape {traj.shape} does not fit {n} joints")
-    figures = PoseFigures(
-        row_failures(traj, robot.initial_joints, scenario.n_poses, expect_complete)
+    return kind_of(scenario).verify(
+        scenario, trajectory, check_box=check_box, expect_complete=expect_complete
     )
-    failures = figures.failures
-    poses = traj.shape[0] - 1
-    d0 = scenario.clearance.min_distance
-    for i in range(1, min(poses, scenario.n_poses) + 1):
-        q = [float(v) for v in traj[i]]
-        points = _joint_points(lengths, robot.base, q)
-        tx, ty, tphi = (float(v) for v in scenario.targets[i - 1])
-        ex, ey = abs(points[-1][0] - tx), abs(points[-1][1] - ty)
-        ephi = abs(math.remainder(sum(q) - tphi, 2 * math.pi))
-        figures.add_errors(i, max(ex, ey), ephi, scenario.tolerance)
-        clear = math.inf
-        for obstacle in scenario.obstacles:
-            for link, fraction in scenario.clearance.control_points:
-                a, b = points[link - 1], points[link]
-                p = (a[0] + fraction * (b[0] - a[0]), a[1] + fraction * (b[1] - a[1]))
-                clear = min(clear, _dist_point_circle(p, obstacle.center, obstacle.radius))
-            for link in scenario.clearance.links:
-                clear = min(
-                    clear,
-                    _dist_segment_circle(
-                        points[link - 1], points[link], obstacle.center, obstacle.radius
-                    ),
-                )
-        figures.add_clearance(i, clear, d0)
-        if robot.joint_limits is not None:
-            for j, (lo, hi) in enumerate(robot.joint_limits):
-                if not lo - SLACK <= q[j] <= hi + SLACK:
-                    failures.append(
-                        f"pose {i}: joint {j + 1} = {q[j]:.4g} rad outside [{lo}, {hi}]"
-                    )
-    return figures.verdict(traj, scenario.solver.step_bounds, check_box)
 
 
 def verify_result(
@@ -251,13 +44,23 @@ def verify_result(
 ) -> Verification:
     """:func:`verify_trajectory` of a method's result, as ``redres run`` checks it.
 
-    ``check_box`` defaults to whether the result's method imposes the per-step box (pass
-    ``True`` for a method run with ``use_step_box``); a complete trajectory is expected when
-    the result claims success.
+    ``check_box`` defaults to what the result's plan says (``result.plan.imposes_step_box``;
+    ``True`` for a result built by hand without a plan); a complete trajectory is expected
+    when the result claims success.
     """
-    from redres.methods import get_method
-
-    box = get_method(result.method).uses_step_box if check_box is None else check_box
+    if check_box is None:
+        check_box = result.plan.imposes_step_box if result.plan is not None else True
     return verify_trajectory(
-        scenario, result.trajectory, check_box=box, expect_complete=result.success
+        scenario, result.trajectory, check_box=check_box, expect_complete=result.success
     )
+
+
+__all__ = [
+    "SLACK",
+    "PoseFigures",
+    "Verification",
+    "row_failures",
+    "unusable",
+    "verify_result",
+    "verify_trajectory",
+]

@@ -8,7 +8,8 @@ from typing import Any
 
 from redres.cli.common import EXIT_OK
 from redres.errors import MissingExtraError
-from redres.methods import METHODS, URDF, Extra, get_method, method_extras, method_names
+from redres.extras import URDF, Extra
+from redres.methods import METHODS, get_method, method_extras, method_names
 from redres.options import describe_options, toml_value
 from redres.scenario_file import builtin_names, builtin_text, load_scenario
 

@@ -13,6 +13,7 @@ from types import FrameType
 
 from redres.errors import OutputError, ScenarioError, UnknownNameError
 from redres.methods import METHODS, method_names
+from redres.plan import RunPlan
 from redres.scenario import Scenario
 from redres.scenario_file import load_scenario
 
@@ -54,24 +55,23 @@ def default_out_dir(scenario: Scenario, suffix: str) -> Path:
     return Path("results") / f"{label}-{suffix}"
 
 
-def note_dropped_options(scenario: Scenario, method: str) -> None:
+def note_dropped_options(scenario: Scenario, plan: RunPlan) -> None:
     """Say on stderr that the file's solver options do not reach another method."""
-    if method != scenario.solver.method and scenario.solver.options:
+    if plan.method != scenario.solver.method and scenario.solver.options:
         print(
             f"note: {scenario.source}: solver.options are for {scenario.solver.method}; "
-            f"{method} runs with its default options",
+            f"{plan.method} runs with "
+            + ("its default options" if plan.options_source == "defaults" else "--set's options"),
             file=sys.stderr,
         )
 
 
-def note_no_step_box(scenario: Scenario, method: str) -> None:
+def note_no_step_box(scenario: Scenario, plan: RunPlan) -> None:
     """Say on stderr that a box method runs without a per-step box (no ``step_bounds_deg``)."""
-    from redres.methods import get_method
-
-    if scenario.solver.step_bounds is None and get_method(method).uses_step_box:
+    if scenario.solver.step_bounds is None and plan.imposes_step_box:
         print(
-            f"note: {scenario.source}: no solver.step_bounds_deg: {method} searches each pose "
-            "without a per-step box, so one step may turn joints by whole turns",
+            f"note: {scenario.source}: no solver.step_bounds_deg: {plan.method} searches each "
+            "pose without a per-step box, so one step may turn joints by whole turns",
             file=sys.stderr,
         )
 

@@ -18,10 +18,10 @@ from redres.cli.common import (
     sigterm_as_interrupt,
 )
 from redres.errors import RedresError
-from redres.methods import method_names, require_extras
+from redres.methods import check_method_kind, method_names, require_extras
 from redres.progress import progress_bar
 from redres.result import Status
-from redres.runner import Run, run_scenario
+from redres.runner import Run, plan_scenario_run, run_scenario
 from redres.scenario import Scenario
 
 
@@ -96,19 +96,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         require_matplotlib()  # a missing extra fails before the solve, not after it
     require_extras(method)
     options = option_overrides(scenario, method, args.assignments)
-    note_dropped_options(scenario, method)  # --set goes over the file's options only for its method
-    note_no_step_box(scenario, method)
+    plan = plan_scenario_run(scenario, method, options, keep_going=args.keep_going)
+    check_method_kind(method, scenario.kind)
+    note_dropped_options(scenario, plan)  # --set goes over the file's options only for its method
+    note_no_step_box(scenario, plan)
     bar = progress_bar(scenario.n_poses, f"{scenario.name} {method}")
     out = args.out or default_out_dir(scenario, method)
     with output_folder(out) as out_dir, sigterm_as_interrupt(), bar:
-        run = run_scenario(
-            scenario,
-            method,
-            options,
-            out_dir=out_dir,
-            keep_going=args.keep_going,
-            on_progress=bar.on_result,
-        )
+        run = run_scenario(scenario, out_dir=out_dir, on_progress=bar.on_result, plan=plan)
     print_run(run, out_dir)
     if args.plot and run.result.status is not Status.INTERRUPTED:
         from redres.cli.plot import write_run_plots

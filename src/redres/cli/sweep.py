@@ -26,6 +26,7 @@ from redres.compare import CompareRow
 from redres.errors import RedresError
 from redres.methods import require_extras
 from redres.progress import progress_bar
+from redres.runner import plan_scenario_run
 from redres.sweep import (
     SweepInterrupted,
     SweepPoint,
@@ -112,8 +113,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         from redres.plots.backend import require_matplotlib
 
         require_matplotlib()
-    note_dropped_options(scenario, method)
-    note_no_step_box(scenario, method)
+    base_plan = plan_scenario_run(scenario, method)
+    note_dropped_options(scenario, base_plan)
+    note_no_step_box(scenario, base_plan)
     out = args.out or default_out_dir(scenario, f"sweep-{method}")
     with output_folder(out) as out_dir, progress_bar(len(points), "sweep", unit="run") as bar:
 

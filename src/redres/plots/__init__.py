@@ -13,9 +13,11 @@ Example::
 
 from __future__ import annotations
 
+import importlib
 import os
 from pathlib import Path
 
+from redres.kinds import kind_of
 from redres.plots.arm import arm_figure, write_arm_plot
 from redres.plots.backend import require_matplotlib
 from redres.plots.clearance import clearance_figure, write_clearance_plot
@@ -24,7 +26,6 @@ from redres.plots.data import RunGeometry, geometry, load_geometry
 from redres.plots.joints import joints_figure, write_joints_plot
 from redres.plots.motion import motion_gif_bytes, write_motion_gif
 from redres.plots.sweep_plot import sweep_figure, write_sweep_plot
-from redres.spatial.scenario import SpatialScenario
 
 RUN_PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif")
 """The files :func:`write_plots` writes into a result folder."""
@@ -42,18 +43,14 @@ def write_plots(folder: str | os.PathLike[str], *, gif: bool = True) -> list[Pat
     """
     require_matplotlib()
     geo = load_geometry(folder)
-    arm, motion = write_arm_plot, write_motion_gif
-    if isinstance(geo.scenario, SpatialScenario):  # a URDF arm: drawn in 3-D
-        from redres.plots.spatial_arm import write_spatial_arm_plot, write_spatial_motion_gif
-
-        arm, motion = write_spatial_arm_plot, write_spatial_motion_gif
+    drawing = importlib.import_module(kind_of(geo.scenario).drawing)  # planar, or 3-D, ...
     written = [
-        arm(geo, folder),
+        drawing.write_arm_plot(geo, folder),
         write_joints_plot(geo, folder),
         write_clearance_plot(geo, folder),
     ]
     if gif:
-        written.append(motion(geo, folder))
+        written.append(drawing.write_motion_gif(geo, folder))
     return written
 
 

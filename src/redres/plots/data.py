@@ -9,6 +9,7 @@ imports this package.
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 from dataclasses import dataclass, field
@@ -19,10 +20,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from redres.errors import RedresError
-from redres.problem import Problem, build_problem
+from redres.kinds import kind_of
+from redres.planar.problem import PlanarProblem, build_planar_problem
+from redres.planar.scenario import PlanarScenario
+from redres.problem import Problem
 from redres.robots.base import FloatArray
 from redres.scenario import Scenario
-from redres.spatial.scenario import SpatialScenario
 
 TIGHT_MARGIN_M = 1e-3
 """A pose is "tight" when its smallest clearance is within this of d0 [m]."""
@@ -116,10 +119,17 @@ def geometry(
             f"trajectory of shape {traj.shape} does not fit the "
             f"{scenario.robot.n_joints}-joint robot of scenario {scenario.name!r}"
         )
-    summary = dict(summary or {})
-    if isinstance(scenario, SpatialScenario):
-        return _spatial_geometry(scenario, traj, summary)
-    problem = build_problem(scenario)
+    drawing = importlib.import_module(kind_of(scenario).drawing)
+    built: RunGeometry = drawing.geometry(scenario, traj, dict(summary or {}))
+    return built
+
+
+def planar_geometry(
+    scenario: PlanarScenario, traj: FloatArray, summary: dict[str, Any]
+) -> RunGeometry:
+    """A planar arm's geometry: joints ``(k + 1, n + 1, 2)``, control points, clearances and
+    per-axis pose errors."""
+    problem = build_planar_problem(scenario)
     joints = problem.robot.joint_positions(traj)
     if joints.shape[-1] != 2:
         raise RedresError("the pictures draw planar arms only")
@@ -142,9 +152,7 @@ def geometry(
     )
 
 
-def _spatial_geometry(
-    scenario: SpatialScenario, traj: FloatArray, summary: dict[str, Any]
-) -> RunGeometry:
+def spatial_geometry(scenario: Any, traj: FloatArray, summary: dict[str, Any]) -> RunGeometry:
     """A spatial arm's geometry: ``joints`` are the origins of frames 0..n+1 ``(k+1, n+2, 3)``
     (base, every joint, tool tip), ``errors`` ``(k, 2)`` the position distance [m] and the
     orientation angle [rad], control points and their clearances those the scenario names."""
@@ -180,10 +188,10 @@ def _min_clearance(problem: Problem, traj: FloatArray) -> FloatArray:
     return np.asarray(np.min(values, axis=-1), dtype=float)
 
 
-def _point_clearance(problem: Problem, traj: FloatArray) -> FloatArray:
+def _point_clearance(problem: PlanarProblem, traj: FloatArray) -> FloatArray:
     """Clearance of each control point from its nearest obstacle, ``(k + 1, c)`` [m]."""
     n_points = problem.control_points.shape[0]
-    n_obstacles = problem.obstacle_radii.size
+    n_obstacles = len(problem.obstacles)
     if n_points == 0 or n_obstacles == 0:
         return np.zeros((traj.shape[0], 0))
     values = problem.clearances(traj)[:, : n_points * n_obstacles]

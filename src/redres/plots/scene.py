@@ -6,22 +6,27 @@ animation) so both draw the workspace the same way.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
+from redres.planar.obstacles import PlanarObstacle
+from redres.planar.scenario import PlanarScenario
 from redres.plots import style
 from redres.plots.data import RunGeometry
+
+
+def _obstacles(geo: RunGeometry) -> tuple[PlanarObstacle, ...]:
+    # Drawn for the planar kind only (its registration names these pictures).
+    return cast(PlanarScenario, geo.scenario).obstacles
 
 
 def scene_limits(geo: RunGeometry, margin: float = 0.06) -> tuple[float, float, float, float]:
     """Data limits ``(x_min, x_max, y_min, y_max)`` [m] holding the arm, obstacles and path."""
     points = [geo.joints.reshape(-1, 2), geo.scenario.targets[:, :2]]
     ring = geo.d0 if geo.control_points.shape[1] or geo.scenario.clearance.links else 0.0
-    for obstacle in geo.scenario.obstacles:
-        c = np.asarray(obstacle.center, dtype=float)
-        reach = obstacle.radius + ring
-        points.append(np.array([c - reach, c + reach]))
+    for obstacle in _obstacles(geo):
+        points.append(obstacle.outline(ring))
     every = np.concatenate(points, axis=0)
     lo, hi = every.min(axis=0), every.max(axis=0)
     pad = margin * float(max(hi - lo)) + 1e-3
@@ -53,14 +58,14 @@ def draw_scene(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
         ``(artist, label)`` pairs for a legend.
     """
     from matplotlib import patheffects
-    from matplotlib.patches import Circle
+    from matplotlib.patches import Polygon
 
     handles: list[tuple[Any, str]] = []
     has_clearance = bool(geo.control_points.shape[1] or geo.scenario.clearance.links)
-    for k, obstacle in enumerate(geo.scenario.obstacles):
-        disc = Circle(
-            obstacle.center,
-            obstacle.radius,
+    for k, obstacle in enumerate(_obstacles(geo)):
+        disc = Polygon(
+            obstacle.outline(),
+            closed=True,
             facecolor=style.OBSTACLE_FILL,
             edgecolor=style.OBSTACLE_EDGE,
             linewidth=style.OBSTACLE_EDGE_WIDTH_PT,
@@ -70,9 +75,9 @@ def draw_scene(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
         if k == 0:
             handles.append((disc, "obstacle"))
         if has_clearance and geo.d0 > 0:
-            ring = Circle(
-                obstacle.center,
-                obstacle.radius + geo.d0,
+            ring = Polygon(
+                obstacle.outline(geo.d0),
+                closed=True,
                 fill=False,
                 edgecolor=style.RING,
                 linestyle="--",

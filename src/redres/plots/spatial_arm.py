@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -45,8 +45,8 @@ TOOL_PATH = "#e08214"
 
 
 def _obstacles(geo: RunGeometry) -> tuple[Obstacle, ...]:
-    scenario = geo.scenario
-    assert isinstance(scenario, SpatialScenario)  # write_plots dispatches on the class
+    # This module draws the URDF kind only (its registration names it), so the scenario is one.
+    scenario = cast(SpatialScenario, geo.scenario)
     return scenario.obstacles
 
 

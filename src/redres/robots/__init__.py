@@ -1,6 +1,6 @@
-"""Robot models: the :class:`Robot` interface and its implementations."""
+"""The :class:`Robot` interface every solver works against; each robot kind implements it
+(:class:`redres.planar.robot.PlanarRobot`, :class:`redres.spatial.chain.SerialChain`)."""
 
 from redres.robots.base import Robot
-from redres.robots.planar import PlanarRobot
 
-__all__ = ["PlanarRobot", "Robot"]
+__all__ = ["Robot"]

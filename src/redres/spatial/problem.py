@@ -16,21 +16,23 @@ of the robot capsule c from obstacle o (:mod:`redres.spatial.distances`). As for
 the constraints are :math:`c(q) \le 0` in their natural units: ``[pos - eps_p, theta - eps_theta,
 d0 - d_co...]``.
 
-:class:`SpatialProblem` extends :class:`~redres.problem.Problem`, so the sequential strategy,
-its step problems and every method that only uses ``objective``/``constraints``/bounds (pattern
-search) work unchanged. For Jacobian-based methods it adds :meth:`SpatialProblem.task_residual`
-(a 6-vector) with :meth:`SpatialProblem.task_jacobian`, and
-:meth:`SpatialProblem.clearance_jacobian`.
+:class:`SpatialProblem` is a sibling of the planar problem over :class:`~redres.problem.Problem`,
+so the sequential strategy, its step problems and every method that only uses
+``objective``/``constraints``/bounds (pattern search) work unchanged. Its first-order model is
+:meth:`SpatialProblem.task_residual` (a 6-vector) with :meth:`SpatialProblem.task_jacobian`,
+and :meth:`SpatialProblem.clearance_jacobian`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from redres.problem import Problem
-from redres.robots.base import FloatArray
+from redres.robots.base import FloatArray, Robot
+from redres.scenario import Norm
 from redres.spatial.chain import SerialChain
 from redres.spatial.obstacles import (
     BoxObstacle,
@@ -53,12 +55,10 @@ from redres.spatial.urdf import load_chain
 class SpatialProblem(Problem):
     """A whole-path problem for a :class:`~redres.spatial.chain.SerialChain`.
 
-    The base fields keep their meaning, except: ``targets`` are ``(N, 7)`` rows
-    ``(x, y, z, qw, qx, qy, qz)``; ``tolerance`` holds per-component bounds ``(6,)`` on
-    :meth:`task_residual` whose box lies inside the true tolerance balls
-    (:math:`\\varepsilon/\\sqrt 3` per component), for methods that bound each component;
-    ``control_points``, ``clearance_links`` and the planar obstacle arrays are empty (every
-    clearance is a capsule here).
+    The fields of :class:`~redres.problem.Problem` keep their meaning; ``targets`` are
+    ``(N, 7)`` rows ``(x, y, z, qw, qx, qy, qz)`` and ``tolerance`` holds per-component bounds
+    ``(6,)`` on :meth:`task_residual` whose box lies inside the true tolerance balls
+    (:math:`\\varepsilon/\\sqrt 3` per component), for methods that bound each component.
 
     Attributes:
         chain: the robot (also ``robot``).
@@ -71,6 +71,15 @@ class SpatialProblem(Problem):
         capsule_radii: ``(k,)`` [m].
     """
 
+    kind: ClassVar[str] = "urdf"
+    robot: Robot
+    targets: FloatArray
+    initial_joints: FloatArray
+    tolerance: FloatArray
+    min_distance: float
+    norm: Norm
+    step_bounds: FloatArray | None
+    name: str = ""
     chain: SerialChain | None = None
     obstacles: tuple[Obstacle, ...] = ()
     position_tolerance: float = 0.0
@@ -342,10 +351,6 @@ def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
         initial_joints=scenario.initial_joints(),
         tolerance=np.array([eps_p] * 3 + [eps_r] * 3) / np.sqrt(3.0),
         min_distance=clearance.min_distance,
-        control_points=np.zeros((0, 2)),
-        clearance_links=(),
-        obstacle_centers=np.zeros((0, 3)),
-        obstacle_radii=np.zeros(0),
         norm=scenario.solver.norm,
         step_bounds=None if step_bounds is None else np.array(step_bounds),
         name=scenario.name,

@@ -1,30 +1,12 @@
-"""What the runner does differently for a spatial scenario: method check, problem, file copies."""
+"""The files a spatial scenario copies into a result folder: its TOML, URDF and poses CSV."""
 
 from __future__ import annotations
 
 import shutil
 from pathlib import Path
 
-from redres.errors import UnsupportedRobotError
 from redres.io.atomic import write_text_atomic
-from redres.spatial.problem import SpatialProblem, build_spatial_problem
 from redres.spatial.scenario import SpatialScenario
-from redres.spatial.scenario_file import SPATIAL_METHODS
-
-
-def check_spatial_method(method: str) -> None:
-    """Refuse, up front, a method that cannot handle a spatial arm."""
-    if method not in SPATIAL_METHODS:
-        raise UnsupportedRobotError(
-            f"method {method!r} cannot handle a spatial (URDF) arm; use one of: "
-            + ", ".join(SPATIAL_METHODS)
-        )
-
-
-def spatial_problem(scenario: SpatialScenario, method: str) -> SpatialProblem:
-    """The problem of ``scenario`` after checking that ``method`` supports it."""
-    check_spatial_method(method)
-    return build_spatial_problem(scenario)
 
 
 def write_spatial_scenario_copy(out_dir: Path, scenario: SpatialScenario, header: str = "") -> None:

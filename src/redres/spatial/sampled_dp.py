@@ -30,9 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from redres.errors import OptionError, UnsupportedRobotError
+from redres.errors import OptionError
+from redres.extras import URDF
 from redres.methods import Method, RunSettings, register
-from redres.problem import Problem, step_norm
+from redres.problem import step_norm
 from redres.result import Result, Status, StepRecord, all_met_message
 from redres.robots.base import FloatArray
 from redres.spatial.ik import solve_ik
@@ -124,14 +125,12 @@ def _start_nodes(
 
 
 def run_sampled_dynamic_programming(
-    problem: Problem, options: SampledDynamicProgrammingOptions, settings: RunSettings
+    problem: SpatialProblem, options: SampledDynamicProgrammingOptions, settings: RunSettings
 ) -> Result:
-    """Sample, solve the IK layer by layer, then the Viterbi recursion (module docstring)."""
-    if not isinstance(problem, SpatialProblem):
-        raise UnsupportedRobotError(
-            "sampled_dynamic_programming needs a spatial (URDF) arm; planar arms have "
-            "'dynamic_programming'"
-        )
+    """Sample, solve the IK layer by layer, then the Viterbi recursion (module docstring).
+
+    Registered for the URDF kind only, so :func:`redres.resolve` hands it spatial problems.
+    """
     start = time.perf_counter()
     chain = problem.spatial_chain
     n = chain.n_joints
@@ -299,5 +298,7 @@ register(
         run_sampled_dynamic_programming,
         "spatial arms: one redundant joint on a grid, IK for the rest, Viterbi over the "
         "samples (global on the grid)",
+        kinds=frozenset({"urdf"}),
+        extras=(URDF,),
     )
 )

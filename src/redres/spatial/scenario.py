@@ -1,9 +1,9 @@
 """A spatial scenario: a URDF arm, 3-D poses, 3-D obstacles, link capsules and tolerances.
 
-:class:`SpatialScenario` extends :class:`~redres.scenario.Scenario`, so the runner, the CLI
-and the result files handle it like a planar one; code that needs the planar specifics checks
-``isinstance(scenario, SpatialScenario)`` first (the runner dispatches to
-:mod:`redres.spatial.verify` and :mod:`redres.spatial.problem` that way).
+:class:`SpatialScenario` is the URDF kind's sibling of the planar scenario over
+:class:`~redres.scenario.Scenario`, so the runner, the CLI and the result files handle it like
+a planar one; what differs (problem, verifier, file copies, drawing) is reached through the
+kind registry (:mod:`redres.kinds`).
 
 Targets are rows ``(x, y, z, qw, qx, qy, qz)``: position [m] and unit quaternion, poses 1..N.
 """
@@ -84,9 +84,7 @@ class SpatialClearanceSpec(ClearanceSpec):
 class SpatialScenario(Scenario):
     """A scenario for a spatial URDF arm (see the module docstring)."""
 
-    # The planar base types these two fields as a planar arm and circles; a spatial scenario
-    # carries a URDF chain and 3-D obstacles instead (the runner dispatches on the class).
-    robot: UrdfRobotSpec  # type: ignore[assignment]
-    obstacles: tuple[Obstacle, ...]  # type: ignore[assignment]
+    robot: UrdfRobotSpec
+    obstacles: tuple[Obstacle, ...]
     tolerance: SpatialToleranceSpec
     clearance: SpatialClearanceSpec

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from redres.schema import Table, check_number, read_poses
+from redres.solver_table import TOP_KEYS, parse_solver
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
 from redres.spatial.paths import circle_path_3d, direction_orientation, line_path_3d
 from redres.spatial.scenario import (
@@ -26,42 +27,19 @@ from redres.spatial.scenario import (
 from redres.spatial.urdf import UrdfError, load_chain
 
 POSE_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-SPATIAL_METHODS = (
-    "pattern_search",
-    "gradient_projection",
-    "extended_jacobian",
-    "slsqp",
-    "sampled_dynamic_programming",
-)
-"""Methods that handle a spatial arm; the others are refused at load time and by the runner.
-
-Pattern search only sees objective, constraints and bounds; the Jacobian baselines take the
-task error and clearance gradients from ``SpatialProblem.task_residual`` / ``task_jacobian`` /
-``clearance_jacobian`` (:class:`redres.solvers.baselines.gradients.FirstOrderModel`). The
-planar closed-form methods (``reduced_pattern_search``, ``self_motion``,
-``dynamic_programming``) are refused, and so is ``genetic``, not yet tried on spatial arms.
-"""
 
 
 def parse_spatial_scenario(root: Table, text: str, base_dir: Path | None) -> SpatialScenario:
     """Build a :class:`SpatialScenario` from the parsed root table of a scenario file."""
-    from redres.scenario_file import _TOP_KEYS, _solver
-
     folder = base_dir or Path.cwd()
-    root.reject_unknown(_TOP_KEYS)
+    root.reject_unknown(TOP_KEYS)
     robot = _robot(root.table("robot"), folder)
     path_table = root.table("path")
     targets = _path(path_table, folder)
     tolerance = _tolerance(root.table("tolerance"))
     obstacles = _obstacles(root)
     clearance = _clearance(root.table("clearance") if root.has("clearance") else None, robot)
-    solver = _solver(root.table("solver", {}), robot)  # type: ignore[arg-type]
-    if solver.method not in SPATIAL_METHODS:
-        raise root.table("solver").error(
-            "method",
-            f"cannot handle a spatial (URDF) arm (spatial methods: {', '.join(SPATIAL_METHODS)})",
-            solver.method,
-        )
+    solver = parse_solver(root.table("solver", {}), robot.n_joints)
     poses_file = None
     if path_table.data.get("kind") == "poses" and path_table.has("file"):
         poses_file = str((folder / path_table.data["file"]).resolve())

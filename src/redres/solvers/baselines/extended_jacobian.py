@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from redres.errors import OptionError
-from redres.methods import Method, RunSettings, register
+from redres.methods import Method, RunSettings, never, register
 from redres.problem import Problem, StepProblem
 from redres.result import Result
 from redres.robots.base import FloatArray
@@ -216,6 +216,7 @@ register(
         run_extended_jacobian,
         "Extended Jacobian Method: task plus null-space stationarity of a step-and-obstacle "
         "criterion, Newton per pose (no per-step box)",
-        uses_step_box=False,
+        kinds=frozenset({"planar", "urdf"}),
+        step_box=never,
     )
 )

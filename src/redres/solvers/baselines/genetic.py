@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from redres.errors import MissingExtraError, OptionError
+from redres.extras import GA
 from redres.methods import Method, RunSettings, register
 from redres.problem import Problem, StepProblem
 from redres.result import Result
@@ -168,5 +169,6 @@ register(
         GeneticOptions,
         run_genetic,
         "genetic algorithm per pose (pymoo GA with feasibility rules; extra 'ga')",
+        extras=(GA,),
     )
 )

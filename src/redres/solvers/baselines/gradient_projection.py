@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from redres.errors import OptionError
-from redres.methods import Method, RunSettings, register
+from redres.methods import Method, RunSettings, never, register
 from redres.problem import Problem, StepProblem
 from redres.result import Result
 from redres.robots.base import FloatArray
@@ -175,6 +175,7 @@ register(
         run_gradient_projection,
         "Gradient Projection Method: pseudo-inverse plus a repulsive field in the null space "
         "(no per-step box)",
-        uses_step_box=False,
+        kinds=frozenset({"planar", "urdf"}),
+        step_box=never,
     )
 )

@@ -221,5 +221,6 @@ register(
         SlsqpOptions,
         run_slsqp,
         "scipy SLSQP per pose on the same step problem as pattern search (analytic gradients)",
+        kinds=frozenset({"planar", "urdf"}),
     )
 )

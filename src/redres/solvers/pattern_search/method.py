@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from redres.extras import FAST
 from redres.methods import Method, RunSettings, register
 from redres.problem import Problem
 from redres.result import Result
@@ -31,5 +32,7 @@ register(
         PatternSearchOptions,
         run_pattern_search,
         "generalized pattern search per pose with an augmented Lagrangian (the paper's method)",
+        kinds=frozenset({"planar", "urdf"}),
+        extras=(FAST,),
     )
 )

@@ -3,11 +3,14 @@
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
+from redres.planar.problem import PlanarProblem
+from redres.planar.robot import PlanarRobot
 from redres.problem import NORM_CODES, StepProblem
 from redres.robots.base import FloatArray
-from redres.robots.planar import PlanarRobot
 from redres.solvers.pattern_search import planar_kernel as k
 from redres.solvers.pattern_search.alps import AlpsResult, drive_restarts
 from redres.solvers.pattern_search.options import PatternSearchOptions
@@ -17,7 +20,9 @@ def kernel_applies(step: StepProblem, options: PatternSearchOptions) -> bool:
     """Whether the kernel can solve this step (planar arm, no random poll order)."""
     if options.backend == "numpy" or options.poll_order == "random":
         return False
-    return isinstance(step.problem.robot, PlanarRobot)
+    problem = step.problem
+    # The kernel computes a planar arm's kinematics and circles' clearances in closed form.
+    return isinstance(problem.robot, PlanarRobot) and problem.packed_circles() is not None
 
 
 class _KernelBest:
@@ -68,9 +73,10 @@ def pack_step(
     step: StepProblem, *, reduced: bool = False, branch: int = 1, use_box: bool = False
 ) -> tuple[FloatArray, np.ndarray]:
     """The kernel's data arrays for a planar step problem."""
-    problem = step.problem
-    robot = problem.robot
-    assert isinstance(robot, PlanarRobot)
+    problem = cast(PlanarProblem, step.problem)  # kernel_applies() checked its robot
+    robot = cast(PlanarRobot, problem.robot)
+    circles = problem.packed_circles()
+    assert circles is not None
     return k.pack_problem(
         robot.link_lengths,
         robot.base,
@@ -80,8 +86,8 @@ def pack_step(
         step.q_prev,
         problem.control_points,
         problem.clearance_links,
-        problem.obstacle_centers,
-        problem.obstacle_radii,
+        circles[0],
+        circles[1],
         NORM_CODES[problem.norm],
         reduced=reduced,
         branch=branch,

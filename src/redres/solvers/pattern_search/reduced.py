@@ -24,10 +24,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from redres.errors import UnsupportedRobotError
-from redres.methods import Method, RunSettings, register
+from redres.extras import FAST
+from redres.methods import Method, RunSettings, register, when_asked
+from redres.planar.robot import PlanarRobot
 from redres.problem import Problem, StepProblem, wrap_angle
 from redres.result import Result
-from redres.robots.planar import PlanarRobot
 from redres.solvers.pattern_search import planar_kernel as k
 from redres.solvers.pattern_search.options import PatternSearchOptions
 from redres.solvers.pattern_search.planar import kernel_minimize, pack_step
@@ -110,6 +111,7 @@ register(
         ReducedPatternSearchOptions,
         run_reduced,
         "pattern search over the n-3 redundant joints, the rest in closed form (exact task)",
-        uses_step_box=False,
+        extras=(FAST,),
+        step_box=when_asked,
     )
 )

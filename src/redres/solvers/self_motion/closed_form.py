@@ -3,7 +3,7 @@ r"""Closed-form self-motion of a planar arm: three joints from the other n − 3
 With the end-effector pose :math:`(x, y, \varphi)` fixed, a planar arm of n ≥ 4 revolute joints
 has r = n − 3 redundant degrees of freedom. Fixing any r joints (the *chart*'s parameters) and
 leaving three free, a < b < c, the free ones follow in closed form (relative angles, FK of
-:class:`~redres.robots.planar.PlanarRobot`, complex notation :math:`e^{i\alpha}`):
+:class:`~redres.planar.robot.PlanarRobot`, complex notation :math:`e^{i\alpha}`):
 
 * joint a sits at :math:`P_a = b_0 + \sum_{k<a} l_k e^{i\alpha_k}` (all joints before it fixed);
 * link c's absolute angle is :math:`\alpha_c = \varphi - \sum_{j>c} q_j`, so joint c sits at
@@ -39,8 +39,8 @@ from typing import Any
 import numpy as np
 
 from redres.errors import UnsupportedRobotError
+from redres.planar.robot import PlanarRobot
 from redres.robots.base import FloatArray, Robot
-from redres.robots.planar import PlanarRobot
 
 TWO_PI = 2.0 * np.pi
 REACH_SLACK = 1e-12

@@ -41,7 +41,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from redres.problem import Problem
+from redres.planar.problem import PlanarProblem
 from redres.robots.base import FloatArray
 from redres.solvers.self_motion.charts import chart_states
 from redres.solvers.self_motion.closed_form import TWO_PI, SelfMotion, wrap_to_pi
@@ -95,7 +95,7 @@ class PathOutcome:
     seeded: bool = False
 
 
-def wrapping_joints(problem: Problem) -> np.ndarray:
+def wrapping_joints(problem: PlanarProblem) -> np.ndarray:
     """Joints without finite limits wrap round; a limited joint keeps its one representation."""
     limits = problem.robot.joint_limits
     if limits is None:
@@ -104,7 +104,7 @@ def wrapping_joints(problem: Problem) -> np.ndarray:
 
 
 def solve_path(
-    problem: Problem,
+    problem: PlanarProblem,
     motion: SelfMotion,
     options: DynamicProgrammingOptions,
     samples: int,

@@ -13,10 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from redres.problem import NORM_CODES, Problem
+from redres.planar.problem import PlanarProblem
+from redres.planar.robot import PlanarRobot
+from redres.planar.scalar_check import MAX_JOINTS
+from redres.problem import NORM_CODES
 from redres.robots.base import FloatArray
-from redres.robots.planar import PlanarRobot
-from redres.scalar_check import MAX_JOINTS
 from redres.solvers.self_motion.closed_form import REACH_SLACK, SelfMotion
 from redres.solvers.self_motion.compiled import HAVE_NUMBA
 from redres.solvers.self_motion.kernel import assemble, continuous, score, wrist_cosine
@@ -27,7 +28,7 @@ ENABLED = HAVE_NUMBA
 TIE_CODE = {"none": 0, "redundant_joints": 1, "euclidean": 2}
 
 
-def applies(motion: SelfMotion, problem: Problem, reference: FloatArray) -> bool:
+def applies(motion: SelfMotion, problem: PlanarProblem, reference: FloatArray) -> bool:
     """Whether :func:`evaluate_configurations` applies: a planar arm of at most
     :data:`MAX_JOINTS` joints, one reference configuration."""
     robot = motion.robot
@@ -36,12 +37,13 @@ def applies(motion: SelfMotion, problem: Problem, reference: FloatArray) -> bool
         and isinstance(robot, PlanarRobot)
         and robot.n_joints <= MAX_JOINTS
         and problem.robot is robot
+        and problem.packed_circles() is not None  # the kernels' obstacles are circles
         and np.shape(reference) == (robot.n_joints,)
     )
 
 
 def supported(
-    motion: SelfMotion, problem: Problem, target: FloatArray, reference: FloatArray
+    motion: SelfMotion, problem: PlanarProblem, target: FloatArray, reference: FloatArray
 ) -> bool:
     """Whether :func:`evaluate` applies: as :func:`applies`, in the default chart (the last
     three joints free), target poses ``(..., 3)``."""
@@ -82,7 +84,7 @@ class PackedPose:
 
 
 def pack_problem(
-    motion: SelfMotion, problem: Problem, tie_break: str, tie_weight: float
+    motion: SelfMotion, problem: PlanarProblem, tie_break: str, tie_weight: float
 ) -> PackedProblem:
     """The problem's constants, remembered on the (frozen) problem: a sampler is built for
     every pose, and packing costs more than a pose's kernel calls."""
@@ -95,17 +97,20 @@ def pack_problem(
         return found
     robot = motion.robot
     limits = robot.joint_limits
+    circles = problem.packed_circles()
+    assert circles is not None  # applies() checked it
+    centers, radii = circles
     used = [int(link) for link, _ in problem.control_points] + list(problem.clearance_links)
     data = np.concatenate(
         [
             [robot.base[0], robot.base[1], problem.min_distance, tie_weight],
             robot.link_lengths,
             np.asarray(problem.control_points, dtype=float).ravel(),
-            np.column_stack([problem.obstacle_centers, problem.obstacle_radii]).ravel(),
+            np.column_stack([centers, radii]).ravel(),
         ]
     )
     tie = TIE_CODE[tie_break] if problem.norm != 2 else 0
-    codes = [problem.control_points.shape[0], problem.obstacle_radii.size]
+    codes = [problem.control_points.shape[0], radii.size]
     codes += [NORM_CODES[problem.norm], tie, motion.redundancy]
     found = PackedProblem(
         limits=np.zeros((robot.n_joints, 2)) if limits is None else np.array(limits, dtype=float),
@@ -114,7 +119,7 @@ def pack_problem(
         links=np.array(problem.clearance_links, dtype=np.int64),
         codes=np.array(codes, dtype=np.int64),
         redundancy=motion.redundancy,
-        links_used=max(used, default=0) if problem.obstacle_radii.size else 0,
+        links_used=max(used, default=0) if radii.size else 0,
         lengths=np.array(robot.link_lengths, dtype=float),
         rho=(float(robot.link_lengths[-3]), float(robot.link_lengths[-2])),
     )
@@ -124,7 +129,7 @@ def pack_problem(
 
 def pack(
     motion: SelfMotion,
-    problem: Problem,
+    problem: PlanarProblem,
     target: FloatArray,
     reference: FloatArray,
     lower: FloatArray,

@@ -136,7 +136,7 @@ def score(q, cos_q, sin_q, reachable, data, links, bounds, codes, cost, feasible
     Joints :math:`p_k = b + \sum_{m<k} l_m (\cos\alpha_m, \sin\alpha_m)`; a control point at
     fraction s of link L is :math:`p_{L-1} + s(p_L - p_{L-1})`, its clearance
     :math:`\|p - c\| - \rho`; a clearance link's is the distance from c to the closest point
-    of its segment, minus ρ (:mod:`redres.obstacles`). The cost is
+    of its segment, minus ρ (:mod:`redres.planar.obstacles`). The cost is
     :math:`\|q - q^{ref}\|_p` plus ``TIE_WEIGHT`` times the tie-break norm, ∞ if infeasible.
 
     Args:

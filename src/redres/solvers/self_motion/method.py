@@ -13,8 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from redres.methods import Method, RunSettings, register
-from redres.problem import Problem, StepProblem
+from redres.extras import FAST_SELF_MOTION
+from redres.methods import Method, RunSettings, register, when_asked
+from redres.planar.problem import PlanarProblem
+from redres.problem import StepProblem
 from redres.result import Result, Status, StepRecord, all_met_message
 from redres.robots.base import FloatArray
 from redres.solvers.self_motion.closed_form import SelfMotion, planar_self_motion
@@ -26,7 +28,9 @@ from redres.solvers.self_motion.sequential import SelfMotionStepSolver
 from redres.strategy import StepOutcome, describe_step, solve_sequential
 
 
-def run_self_motion(problem: Problem, options: SelfMotionOptions, settings: RunSettings) -> Result:
+def run_self_motion(
+    problem: PlanarProblem, options: SelfMotionOptions, settings: RunSettings
+) -> Result:
     """Pose after pose, the global minimiser of the step cost over the pose's self-motion."""
     motion = planar_self_motion(problem.robot, "self_motion")
     solver = SelfMotionStepSolver(motion, options, np.random.default_rng(settings.seed))
@@ -41,7 +45,7 @@ def run_self_motion(problem: Problem, options: SelfMotionOptions, settings: RunS
 
 
 def run_dynamic_programming(
-    problem: Problem, options: DynamicProgrammingOptions, settings: RunSettings
+    problem: PlanarProblem, options: DynamicProgrammingOptions, settings: RunSettings
 ) -> Result:
     """The whole path at once: graph search over the self-motion samples, then refinement.
 
@@ -83,7 +87,10 @@ def run_dynamic_programming(
 
 
 def _sequential_seed(
-    problem: Problem, motion: SelfMotion, options: DynamicProgrammingOptions, settings: RunSettings
+    problem: PlanarProblem,
+    motion: SelfMotion,
+    options: DynamicProgrammingOptions,
+    settings: RunSettings,
 ) -> tuple[FloatArray | None, int]:
     """The exact sequential optimum's path (``None`` if it fails), a candidate start for the
     refinement, and the evaluations it took.
@@ -115,7 +122,7 @@ def _resolution(path: PathOutcome, options: DynamicProgrammingOptions) -> dict[s
 
 
 def _records(
-    problem: Problem, path: PathOutcome, options: DynamicProgrammingOptions, share_s: float
+    problem: PlanarProblem, path: PathOutcome, options: DynamicProgrammingOptions, share_s: float
 ) -> list[StepRecord]:
     """Per-pose records checked like the sequential methods' (strict feasibility).
 
@@ -143,7 +150,7 @@ def _records(
 
 
 def _unreachable(
-    problem: Problem, step: StepProblem, options: DynamicProgrammingOptions
+    problem: PlanarProblem, step: StepProblem, options: DynamicProgrammingOptions
 ) -> StepOutcome:
     """Why no path reaches a pose: no feasible configuration on a whole-turn scan from the
     last pose reached, or (with the box) none within the box."""
@@ -172,7 +179,8 @@ register(
         SelfMotionOptions,
         run_self_motion,
         "exact sequential optimum: per pose, the best configuration of the whole self-motion",
-        uses_step_box=False,
+        extras=(FAST_SELF_MOTION,),
+        step_box=when_asked,
     )
 )
 register(
@@ -181,6 +189,7 @@ register(
         DynamicProgrammingOptions,
         run_dynamic_programming,
         "global optimum of the total joint motion: graph search over self-motion samples",
-        uses_step_box=False,
+        extras=(FAST_SELF_MOTION,),
+        step_box=when_asked,
     )
 )

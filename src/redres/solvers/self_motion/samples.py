@@ -26,7 +26,8 @@ from typing import Literal
 
 import numpy as np
 
-from redres.problem import Problem, step_norm
+from redres.planar.problem import PlanarProblem
+from redres.problem import step_norm
 from redres.robots.base import FloatArray
 from redres.solvers.self_motion import fast_samples
 from redres.solvers.self_motion.closed_form import SelfMotion, make_continuous
@@ -86,7 +87,7 @@ class PoseSampler:
     """
 
     motion: SelfMotion
-    problem: Problem
+    problem: PlanarProblem
     target: FloatArray
     reference: FloatArray
     lower: FloatArray

@@ -34,10 +34,12 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from scipy.optimize import minimize
 
+from redres.planar.problem import PlanarProblem
 from redres.problem import StepProblem
 from redres.robots.base import FloatArray
 from redres.solvers.self_motion.closed_form import TWO_PI, SelfMotion
@@ -93,7 +95,7 @@ class SelfMotionStepSolver:
     def solve_step(self, step: StepProblem) -> StepOutcome:
         sampler = PoseSampler(
             self.motion,
-            step.problem,
+            cast(PlanarProblem, step.problem),  # the method is registered for planar arms
             step.target,
             step.q_prev,
             step.lower,

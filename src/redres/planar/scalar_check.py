@@ -3,7 +3,7 @@ r"""One planar configuration's pose errors and clearances in Python floats.
 :meth:`redres.problem.Problem.check` is asked about one configuration at a time by every
 sequential method (each pose's record) and by the scalar solvers; for 4 joints its NumPy path
 is some forty calls on arrays of a few elements, ~20 µs of call overhead for ~100 flops. Here
-the same formulas (:class:`~redres.robots.planar.PlanarRobot`, :mod:`redres.obstacles`) run on
+the same formulas (:class:`~redres.planar.robot.PlanarRobot`, :mod:`redres.planar.obstacles`) run on
 Python floats, with the same operations in the same order: cos and sin come from NumPy, sums
 run left to right as NumPy sums an axis shorter than 8, and Python's float ``%`` is NumPy's
 ``remainder``. The numbers are the NumPy path's to the last bit (tested).
@@ -16,22 +16,23 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from redres.planar.robot import PlanarRobot
 from redres.robots.base import FloatArray
-from redres.robots.planar import PlanarRobot
 
 if TYPE_CHECKING:
-    from redres.problem import Problem
+    from redres.planar.problem import PlanarProblem
 
 MAX_JOINTS = 7
 """NumPy sums an axis shorter than 8 left to right (pairwise beyond), as scalar loops do:
 longer arms keep the NumPy path (here and in the self-motion kernels)."""
 
 
-def applies(problem: Problem, q: FloatArray) -> bool:
+def applies(problem: PlanarProblem, q: FloatArray) -> bool:
     """Whether :func:`check_one` gives the NumPy path's numbers for ``q``."""
     robot = problem.robot
     return (
         type(robot) is PlanarRobot  # a subclass may change the kinematics these formulas copy
+        and problem.packed_circles() is not None  # the formulas below are a circle's
         and isinstance(q, np.ndarray)
         and q.ndim == 1
         and q.dtype == np.float64
@@ -43,10 +44,10 @@ def applies(problem: Problem, q: FloatArray) -> bool:
 
 
 def check_one(
-    problem: Problem, q: FloatArray, target: FloatArray
+    problem: PlanarProblem, q: FloatArray, target: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Task errors ``(2,)``, clearances ``(c,)`` and constraints ``(3 + c,)`` of one
-    configuration ``q`` ``(n,)`` [rad] (see :meth:`~redres.problem.Problem.check`)."""
+    configuration ``q`` ``(n,)`` [rad] (see :meth:`~redres.planar.problem.PlanarProblem.check`)."""
     robot = problem.robot
     assert isinstance(robot, PlanarRobot)
     alpha = np.cumsum(q)
@@ -69,12 +70,14 @@ def check_one(
         abs((dphi + math.pi) % (2.0 * math.pi) - math.pi),
     ]
     clearances: list[float] = []
-    radii = problem.obstacle_radii.tolist()
+    circles = problem.packed_circles()
+    assert circles is not None  # applies() checked it
+    radii = circles[1].tolist()
     if radii and (problem.control_points.shape[0] or problem.clearance_links):
         joints = [(base_x, base_y)] + [
             (sx + base_x, sy + base_y) for sx, sy in zip(sum_x, sum_y, strict=True)
         ]
-        centers = problem.obstacle_centers.tolist()
+        centers = circles[0].tolist()
         for link, fraction in problem.control_points.tolist():
             (ax, ay), (bx, by) = joints[int(link) - 1], joints[int(link)]
             px, py = ax + fraction * (bx - ax), ay + fraction * (by - ay)

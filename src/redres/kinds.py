@@ -1,0 +1,102 @@
+"""Robot kinds as plug-ins: each kind brings its scenario reader, problem, verifier, file copies
+and drawing.
+
+A kind is registered by its own module (``redres.planar.kind``, ``redres.spatial.kind``), which
+this registry imports the first time the kind is asked for, after checking the extras it
+needs; nothing here knows a concrete kind. Code outside a kind reaches it only through
+:func:`kind_of` (a scenario's kind) and :func:`get_kind` (a kind by name), never by testing a
+scenario's or a problem's type. Adding a kind (a DH table, an arm on a rail) is one package
+with a ``kind`` module, plus its line in :data:`KIND_MODULES`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from redres.errors import MissingExtraError, UnknownNameError
+from redres.extras import URDF, Extra
+
+if TYPE_CHECKING:
+    from redres.problem import Problem
+    from redres.scenario import Scenario
+    from redres.schema import Table
+    from redres.verification import Verification
+
+
+@dataclass(frozen=True)
+class RobotKind:
+    """What a robot kind provides.
+
+    Attributes:
+        name: the kind's name, as ``[robot] kind = ...`` writes it.
+        label: how messages name an arm of this kind ("a planar arm").
+        parse: reads a scenario file's root table ``(root, text, base_dir)`` into the kind's
+            scenario.
+        build_problem: the kind's :class:`~redres.problem.Problem` of a scenario.
+        verify: its independent verifier ``(scenario, trajectory, *, check_box,
+            expect_complete)``.
+        copy_files: writes ``scenario.toml`` and the files it names into a result folder
+            ``(out_dir, scenario, header)``.
+        drawing: the module of :mod:`redres.plots` that draws it (the plots sit at the edge,
+            so the kind names the module instead of importing it).
+    """
+
+    name: str
+    label: str
+    parse: Callable[[Table, str, Path | None], Scenario]
+    build_problem: Callable[[Any], Problem]
+    verify: Callable[..., Verification]
+    copy_files: Callable[[Path, Any, str], None]
+    drawing: str
+
+
+KIND_MODULES: dict[str, tuple[str, tuple[Extra, ...]]] = {
+    "planar": ("redres.planar.kind", ()),
+    "urdf": ("redres.spatial.kind", (URDF,)),
+}
+"""Each kind's module (which calls :func:`register_kind`) and the extras it cannot load
+without."""
+
+KINDS: dict[str, RobotKind] = {}
+
+
+def register_kind(kind: RobotKind) -> None:
+    """Add a kind to the registry (called by the kind's own module)."""
+    KINDS[kind.name] = kind
+
+
+def kind_names() -> list[str]:
+    """The names of every known kind, loaded or not."""
+    return sorted(set(KIND_MODULES) | set(KINDS))
+
+
+def get_kind(name: str) -> RobotKind:
+    """The kind called ``name``, its module loaded on first use.
+
+    Raises:
+        UnknownNameError: no such kind.
+        MissingExtraError: the kind needs an extra that is not installed.
+    """
+    if name not in KINDS:
+        if name not in KIND_MODULES:
+            raise UnknownNameError("robot kind", name, kind_names())
+        module, extras = KIND_MODULES[name]
+        for extra in extras:
+            if extra.required and not extra.installed:
+                raise MissingExtraError(extra.package, extra.name, f"{name} robots")
+        importlib.import_module(module)
+    return KINDS[name]
+
+
+def kind_of(scenario: Scenario) -> RobotKind:
+    """The kind of ``scenario``'s robot."""
+    return get_kind(scenario.kind)
+
+
+def build_problem(scenario: Scenario) -> Problem:
+    """Turn a scenario into its kind's problem (the robot model built from its spec)."""
+    return kind_of(scenario).build_problem(scenario)

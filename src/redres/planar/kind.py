@@ -1,0 +1,21 @@
+"""The planar robot kind: an arm of revolute joints in the plane, circles as obstacles."""
+
+from __future__ import annotations
+
+from redres.kinds import RobotKind, register_kind
+from redres.planar.files import write_planar_scenario_copy
+from redres.planar.problem import build_planar_problem
+from redres.planar.scenario_file import parse_planar_scenario
+from redres.planar.verify import verify_planar_trajectory
+
+register_kind(
+    RobotKind(
+        name="planar",
+        label="planar",
+        parse=parse_planar_scenario,
+        build_problem=build_planar_problem,
+        verify=verify_planar_trajectory,
+        copy_files=write_planar_scenario_copy,
+        drawing="redres.plots.planar_drawing",
+    )
+)

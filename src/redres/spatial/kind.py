@@ -1,0 +1,21 @@
+"""The URDF robot kind: a serial chain of a URDF file in 3-D (the ``urdf`` extra)."""
+
+from __future__ import annotations
+
+from redres.kinds import RobotKind, register_kind
+from redres.spatial.problem import build_spatial_problem
+from redres.spatial.running import write_spatial_scenario_copy
+from redres.spatial.scenario_file import parse_spatial_scenario
+from redres.spatial.verify import verify_spatial_trajectory
+
+register_kind(
+    RobotKind(
+        name="urdf",
+        label="spatial (URDF)",
+        parse=parse_spatial_scenario,
+        build_problem=build_spatial_problem,
+        verify=verify_spatial_trajectory,
+        copy_files=write_spatial_scenario_copy,
+        drawing="redres.plots.spatial_drawing",
+    )
+)
