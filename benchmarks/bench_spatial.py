@@ -57,9 +57,9 @@ def main() -> None:
     args = parser.parse_args()
     pinned = pin_to_one_core()
     import redres
+    from redres.methods import methods_for
     from redres.spatial.problem import build_spatial_problem
     from redres.spatial.scenario import SpatialScenario
-    from redres.methods import methods_for
 
     print(f"machine: {machine()} ({pinned})")
     scenario = redres.load_scenario("panda-circle")
