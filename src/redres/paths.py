@@ -45,11 +45,16 @@ def circle_path(
     )
 
 
-def line_path(start: FloatArray, end: FloatArray, steps: int) -> FloatArray:
-    r"""Poses on a straight line, :math:`x_i = s + (i/N)(e - s)` for :math:`i = 1..N`."""
+def line_path(
+    start: FloatArray, end: FloatArray, steps: int, include_start: bool = False
+) -> FloatArray:
+    r"""Poses on a straight line, :math:`x_i = s + (i/N)(e - s)` for :math:`i = 1..N`.
+
+    With ``include_start`` the start pose is visited first: :math:`i = 0..N`, N + 1 poses.
+    """
     s = np.asarray(start, dtype=float)
     e = np.asarray(end, dtype=float)
-    t = np.arange(1, steps + 1, dtype=float)[:, None] / steps
+    t = np.arange(0 if include_start else 1, steps + 1, dtype=float)[:, None] / steps
     return s + t * (e - s)
 
 

@@ -121,6 +121,10 @@ def run_scenario(
     """
     method = method or scenario.solver.method
     spec = get_method(method)
+    if scenario.timing is not None:  # a missing extra fails before the solve, not after it
+        from redres.timing import import_toppra
+
+        import_toppra()
     problem = None
     if isinstance(scenario, SpatialScenario):  # refuse unsupported methods before any work
         from redres.spatial.running import spatial_problem
@@ -178,7 +182,9 @@ def run_scenario(
         keep_going=keep_going,
         on_step=on_step,
     )
-    run = make_run(result)
+    from redres.timed_run import finish_timing  # [timing]: the timed files, in one hook
+
+    run = finish_timing(make_run(result), folder)
     write(run)
     return run
 

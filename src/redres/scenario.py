@@ -14,6 +14,7 @@ import numpy as np
 
 from redres.obstacles import CircleObstacle
 from redres.robots.base import FloatArray
+from redres.timing_spec import TimingSpec
 
 Norm = Literal[1, 2, "inf"]
 
@@ -86,6 +87,8 @@ class Scenario:
     """The TOML text the scenario was read from (written next to the results)."""
     poses_file: str | None = None
     """The poses CSV of a ``poses`` path read from a file (absolute path), if any."""
+    timing: TimingSpec | None = None
+    """The ``[timing]`` limits (present: the run also writes a timed trajectory)."""
 
     @property
     def n_poses(self) -> int:

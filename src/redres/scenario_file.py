@@ -27,9 +27,20 @@ from redres.scenario import (
     SolverSpec,
     ToleranceSpec,
 )
-from redres.schema import Table, check_number, read_poses
+from redres.schema import Table, check_number, flag, read_poses
+from redres.timing_spec import parse_timing
 
-_TOP_KEYS = ("name", "seed", "robot", "path", "tolerance", "obstacles", "clearance", "solver")
+_TOP_KEYS = (
+    "name",
+    "seed",
+    "robot",
+    "path",
+    "tolerance",
+    "obstacles",
+    "clearance",
+    "solver",
+    "timing",
+)
 
 
 def builtin_names() -> list[str]:
@@ -86,7 +97,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
     poses_file = None
     if path_table.data.get("kind") == "poses" and path_table.has("file"):
         poses_file = str(((base_dir or Path.cwd()) / path_table.data["file"]).resolve())
-    return Scenario(
+    scenario = Scenario(
         name=name,
         robot=robot,
         targets=targets,
@@ -98,7 +109,13 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
         source=source,
         text=text,
         poses_file=poses_file,
+        timing=parse_timing(root, robot.n_joints),
     )
+    if root.table("robot").raw("initial_joints") == "ik":
+        from redres.start import resolve_ik_start
+
+        return resolve_ik_start(scenario)
+    return scenario
 
 
 def _robot(table: Table) -> RobotSpec:
@@ -106,7 +123,10 @@ def _robot(table: Table) -> RobotSpec:
     table.string("kind", ("planar", "urdf"), default="planar")
     lengths = table.numbers("link_lengths", min_length=3, above=0.0)
     base = table.numbers("base", [0.0, 0.0], length=2)
-    initial = table.numbers("initial_joints", length=len(lengths))
+    ik_start = table.raw("initial_joints") == "ik"  # solved once the path is known
+    initial = (
+        (0.0,) * len(lengths) if ik_start else table.numbers("initial_joints", length=len(lengths))
+    )
     limits = None
     if table.has("joint_limits"):
         rows = table.rows("joint_limits", 2)
@@ -121,7 +141,7 @@ def _robot(table: Table) -> RobotSpec:
             hi_f = check_number(table, f"{key}[1]", hi)
             if not lo_f < hi_f:
                 raise table.error(key, "lower limit must be < upper limit", [lo, hi])
-            if not lo_f <= initial[k] <= hi_f:
+            if not ik_start and not lo_f <= initial[k] <= hi_f:
                 raise table.error(
                     key, f"initial joint {k + 1} ({initial[k]:g} rad) is outside", [lo, hi]
                 )
@@ -156,11 +176,12 @@ def _path(table: Table, base_dir: Path) -> np.ndarray:
             orientation_offset=table.number("orientation_offset", 0.0),
         )
     if kind == "line":
-        table.reject_unknown(("kind", "start", "end", "steps"))
+        table.reject_unknown(("kind", "start", "end", "steps", "include_start"))
         return line_path(
             np.array(table.numbers("start", length=3)),
             np.array(table.numbers("end", length=3)),
             table.integer("steps", at_least=1, at_most=1_000_000),
+            include_start=flag(table, "include_start"),
         )
     return read_poses(table, base_dir, ("x", "y", "phi"))
 

@@ -192,6 +192,14 @@ def read_pose_csv(table: Table, folder: Path, header: Sequence[str]) -> np.ndarr
     return np.array(poses)
 
 
+def flag(table: Table, name: str, default: bool = False) -> bool:
+    """A ``true``/``false`` key (TOML booleans only: 0 and "yes" are refused)."""
+    value = table.raw(name, default)
+    if not isinstance(value, bool):
+        raise table.error(name, "must be true or false", _shown(value))
+    return value
+
+
 def check_number(
     table: Table,
     name: str,

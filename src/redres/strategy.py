@@ -186,4 +186,18 @@ def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearanc
         reasons.append(f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m")
     if not step.in_bounds(q):
         reasons.append(_bounds_reason(step, q))
+    start = _start_distance(step)
+    if start > position_tolerance:
+        reasons.append(
+            f"the initial joints put the tool {start:.3g} m from pose 1; `redres ik` finds a start"
+        )
     return f"target {target} not met: " + ("; ".join(reasons) or "constraints violated")
+
+
+def _start_distance(step: StepProblem) -> float:
+    """At pose 1: how far [m] the initial joints put the tool from the target (else 0)."""
+    if step.index != 1:
+        return 0.0
+    d = 3 if len(step.target) == 7 else 2  # spatial (x, y, z, quaternion), planar (x, y, phi)
+    pose = step.problem.robot.end_effector_pose(np.asarray(step.q_prev, dtype=float))
+    return float(np.linalg.norm(pose[:d] - step.target[:d]))

@@ -18,11 +18,12 @@ from collections.abc import Sequence
 from importlib import metadata
 from typing import Any, TextIO
 
-from redres.cli import catalog, compare, plot, run, sweep
+from redres.cli import catalog, compare, ik, plot, run, sweep
+from redres.cli import time as time_cmd
 from redres.cli.common import EXIT_INPUT, EXIT_INTERRUPTED, Parser
 from redres.errors import RedresError
 
-SUBCOMMAND_MODULES = [run, compare, sweep, catalog, plot]
+SUBCOMMAND_MODULES = [run, compare, sweep, catalog, plot, time_cmd, ik]
 
 
 def installed_version() -> str:

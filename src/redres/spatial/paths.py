@@ -65,11 +65,14 @@ def circle_path_3d(
     return np.concatenate([positions, quat], axis=1)
 
 
-def line_path_3d(start: FloatArray, end: FloatArray, steps: int) -> FloatArray:
-    r"""Poses on a segment: :math:`p_i = p_s + (i/N)(p_e - p_s)`, orientation slerped at i/N."""
+def line_path_3d(
+    start: FloatArray, end: FloatArray, steps: int, include_start: bool = False
+) -> FloatArray:
+    r"""Poses on a segment: :math:`p_i = p_s + (i/N)(p_e - p_s)`, orientation slerped at i/N,
+    for :math:`i = 1..N` (:math:`i = 0..N` with ``include_start``: the start pose first)."""
     s = np.asarray(start, dtype=float)
     e = np.asarray(end, dtype=float)
-    t = np.arange(1, steps + 1, dtype=float) / steps
+    t = np.arange(0 if include_start else 1, steps + 1, dtype=float) / steps
     positions = s[:3] + t[:, None] * (e[:3] - s[:3])
     return np.concatenate([positions, slerp(s[3:], e[3:], t)], axis=1)
 

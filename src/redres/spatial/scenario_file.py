@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from redres.schema import Table, check_number, read_poses
+from redres.schema import Table, check_number, flag, read_poses
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
 from redres.spatial.paths import circle_path_3d, direction_orientation, line_path_3d
 from redres.spatial.scenario import (
@@ -24,6 +24,7 @@ from redres.spatial.scenario import (
     UrdfRobotSpec,
 )
 from redres.spatial.urdf import UrdfError, load_chain
+from redres.timing_spec import parse_timing, urdf_velocity_limits
 
 POSE_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
 SPATIAL_METHODS = (
@@ -66,7 +67,7 @@ def parse_spatial_scenario(root: Table, text: str, base_dir: Path | None) -> Spa
     if path_table.data.get("kind") == "poses" and path_table.has("file"):
         poses_file = str((folder / path_table.data["file"]).resolve())
     source = root.source
-    return SpatialScenario(
+    scenario = SpatialScenario(
         name=root.string("name", default=Path(source).stem if base_dir else source),
         robot=robot,
         targets=targets,
@@ -78,7 +79,20 @@ def parse_spatial_scenario(root: Table, text: str, base_dir: Path | None) -> Spa
         source=source,
         text=text,
         poses_file=poses_file,
+        timing=parse_timing(
+            root,
+            robot.n_joints,
+            urdf_velocity_limits(robot.urdf_path, robot.joint_names),
+            robot.joint_names,
+        ),
     )
+    if root.table("robot").raw("initial_joints") == "ik":
+        from redres.start import resolve_ik_start
+
+        started = resolve_ik_start(scenario)
+        assert isinstance(started, SpatialScenario)
+        return started
+    return scenario
 
 
 def _urdf_path(table: Table, folder: Path) -> tuple[Path, tuple[str, str]]:
@@ -112,7 +126,12 @@ def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
     except UrdfError as error:
         raise table.error(source_key[0], str(error).replace(str(path) + ": ", "")) from None
     n = chain.n_joints
-    initial = table.numbers("initial_joints", length=n)
+    if table.raw("initial_joints") == "ik":  # solved once the path is known (redres.start)
+        lo, hi = chain.limits[:, 0], chain.limits[:, 1]
+        middle = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+        initial = tuple(float(v) for v in middle)
+    else:
+        initial = table.numbers("initial_joints", length=n)
     for k, (lo, hi) in enumerate(chain.limits):
         if not lo <= initial[k] <= hi:
             raise table.error(
@@ -206,11 +225,12 @@ def _path(table: Table, folder: Path) -> np.ndarray:
             start_direction=start,
         )
     if kind == "line":
-        table.reject_unknown(("kind", "start", "end", "steps"))
+        table.reject_unknown(("kind", "start", "end", "steps", "include_start"))
         return line_path_3d(
             _pose(table, "start"),
             _pose(table, "end"),
             table.integer("steps", at_least=1, at_most=1_000_000),
+            include_start=flag(table, "include_start"),
         )
     poses = read_poses(table, folder, POSE_HEADER)
     norms = np.linalg.norm(poses[:, 3:], axis=1)

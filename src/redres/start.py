@@ -1,0 +1,210 @@
+r"""A start configuration: inverse kinematics of pose 1, ranked by clearance and seed distance.
+
+:func:`ik_candidates` is the one place that lists configurations reaching a pose: numeric
+multi-start damped Newton (:func:`redres.spatial.ik.solve_ik` for URDF arms, the same
+iteration on :math:`(x, y, \varphi)` for planar arms), started from the seed and from
+``samples - 1`` configurations drawn uniformly within the joint limits (±π around the seed for
+an unlimited joint) by a seeded generator. Analytic branches (EAIK) plug in there.
+:func:`start_solutions` scores the distinct candidates with the scenario's own check
+(tolerance, d0, limits) and sorts them: those that meet pose 1 first, nearest the seed
+(Euclidean distance [rad]) first. ``redres ik`` prints them; ``initial_joints = "ik"`` takes
+the first at load time (:func:`resolve_ik_start`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from redres.errors import ScenarioError
+from redres.robots.base import FloatArray
+from redres.scenario import Scenario
+
+DEFAULT_SAMPLES = 64
+DISTINCT_RAD = 1e-4  # candidates closer than this (max over joints) are one solution
+ROUNDS = 40  # of three damped-Newton steps each (spatial arms)
+DAMPING = 1e-2  # λ [m]: far from a solution, small steps converge from more starts
+
+
+@dataclass(frozen=True)
+class StartSolution:
+    """One configuration reaching pose 1.
+
+    Attributes:
+        q: the joints [rad].
+        position_error_m, orientation_error_rad: pose errors as the scenario measures them.
+        clearance_m: smallest clearance from the obstacles [m] (inf without any).
+        distance_rad: ‖q − seed‖₂ [rad].
+        meets: within tolerance, clearance ≥ d0 and inside the joint limits.
+    """
+
+    q: tuple[float, ...]
+    position_error_m: float
+    orientation_error_rad: float
+    clearance_m: float
+    distance_rad: float
+    meets: bool
+
+
+def default_seed(scenario: Scenario) -> FloatArray:
+    """The middle of the joint limits (0 for an unlimited joint)."""
+    limits = scenario.robot.joint_limits
+    n = scenario.robot.n_joints
+    if limits is None:
+        return np.zeros(n)
+    lo, hi = np.asarray(limits, dtype=float).T
+    return np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+
+
+def _starts(
+    scenario: Scenario, seed: FloatArray, samples: int, rng: np.random.Generator
+) -> FloatArray:
+    n = scenario.robot.n_joints
+    limits = scenario.robot.joint_limits
+    lo, hi = seed - np.pi, seed + np.pi
+    if limits is not None:
+        bounds = np.asarray(limits, dtype=float)
+        finite = np.isfinite(bounds[:, 0]) & np.isfinite(bounds[:, 1])
+        lo, hi = np.where(finite, bounds[:, 0], lo), np.where(finite, bounds[:, 1], hi)
+    return np.vstack([seed, rng.uniform(lo, hi, size=(max(samples - 1, 0), n))])
+
+
+def ik_candidates(
+    scenario: Scenario, seed: FloatArray, samples: int, rng: np.random.Generator
+) -> FloatArray:
+    """Configurations ``(B, n)`` that (may) reach pose 1; unconverged ones are scored later."""
+    from redres.spatial.scenario import SpatialScenario
+
+    starts = _starts(scenario, np.asarray(seed, dtype=float), samples, rng)
+    target = np.asarray(scenario.targets[0], dtype=float)
+    if isinstance(scenario, SpatialScenario):
+        from redres.spatial.ik import solve_ik
+        from redres.spatial.problem import build_spatial_problem
+        from redres.spatial.rotations import quaternion_to_matrix
+
+        chain = build_spatial_problem(scenario).spatial_chain
+        rotation = quaternion_to_matrix(target[3:])
+        free_axis = scenario.tolerance.free_axis
+        q = starts
+        # Rounds of a few steps each: solve_ik gives up on starts still far off after three
+        # steps (right when tracking a path from the last pose, not from random starts).
+        for _ in range(ROUNDS):
+            result = solve_ik(
+                chain,
+                q,
+                target[:3],
+                rotation,
+                free_axis=free_axis,
+                damping=DAMPING,
+                max_iterations=3,
+            )
+            q = result.q
+            if np.all(result.position_error < 1e-10):
+                break
+        return q
+    return _planar_newton(scenario, starts, target)
+
+
+def _planar_newton(scenario: Scenario, starts: FloatArray, target: FloatArray) -> FloatArray:
+    r"""Damped Newton on :math:`r = (x_d - x, y_d - y, \mathrm{wrap}(\varphi_d - \varphi))`."""
+    from redres.problem import build_problem
+
+    robot = build_problem(scenario).robot
+    q = np.array(starts, dtype=float)
+    limits = robot.joint_limits
+    for _ in range(100):
+        pose = robot.end_effector_pose(q)
+        residual = target - pose
+        residual[:, 2] = np.remainder(residual[:, 2] + np.pi, 2 * np.pi) - np.pi
+        if np.max(np.abs(residual)) < 1e-13:
+            break
+        jac = robot.jacobian(q)
+        lhs = jac @ np.swapaxes(jac, -1, -2) + 1e-8 * np.eye(3)
+        q += (np.swapaxes(jac, -1, -2) @ np.linalg.solve(lhs, residual[..., None]))[..., 0]
+        if limits is not None:
+            q = np.clip(q, limits[:, 0], limits[:, 1])
+    return q
+
+
+def start_solutions(
+    scenario: Scenario,
+    seed: FloatArray | None = None,
+    *,
+    samples: int = DEFAULT_SAMPLES,
+    rng: np.random.Generator | None = None,
+) -> list[StartSolution]:
+    """The distinct IK solutions of pose 1 found, best first (see the module docstring).
+
+    Args:
+        scenario: the scenario (its pose 1, tolerance, obstacles, d0 and limits).
+        seed: the seed configuration [rad]; default the middle of the limits.
+        samples: starts of the numeric solver (the seed and ``samples - 1`` random ones).
+        rng: the generator of the random starts (default seeded with the scenario's seed).
+    """
+    from redres.problem import build_problem
+    from redres.solvers.self_motion.closed_form import make_continuous
+    from redres.spatial.scenario import SpatialScenario
+
+    seed_q = default_seed(scenario) if seed is None else np.asarray(seed, dtype=float)
+    rng = np.random.default_rng(scenario.seed) if rng is None else rng
+    problem = build_problem(scenario)
+    limits = problem.robot.joint_limits
+    target = np.asarray(scenario.targets[0], dtype=float)
+    found: list[StartSolution] = []
+    planar = not isinstance(scenario, SpatialScenario)  # all revolute: q is modulo 2π
+    for q in ik_candidates(scenario, seed_q, samples, rng):
+        if planar:
+            q = make_continuous(q, seed_q, limits)  # the 2π-equivalent nearest the seed
+        errors, clearances, constraints = problem.check(q, target)
+        inside = limits is None or bool(np.all((q >= limits[:, 0]) & (q <= limits[:, 1])))
+        if not errors[0] <= 10 * problem.task_tolerances[0]:
+            continue  # a start that did not converge: no solution
+        if any(np.max(np.abs(q - np.asarray(s.q))) < DISTINCT_RAD for s in found):
+            continue
+        found.append(
+            StartSolution(
+                q=tuple(float(v) for v in q),
+                position_error_m=float(errors[0]),
+                orientation_error_rad=float(errors[1]),
+                clearance_m=float(np.min(clearances)) if clearances.size else float("inf"),
+                distance_rad=float(np.linalg.norm(q - seed_q)),
+                meets=bool(np.all(constraints <= 0.0)) and inside,
+            )
+        )
+    return sorted(found, key=lambda s: (not s.meets, s.distance_rad))
+
+
+def initial_joints_line(q: tuple[float, ...]) -> str:
+    """The scenario line that starts from ``q`` (shortest round-trip floats)."""
+    return "initial_joints = [" + ", ".join(repr(v) for v in q) + "]"
+
+
+_IK_LINE = re.compile(r"""^(\s*initial_joints\s*=\s*)["']ik["']""", re.MULTILINE)
+
+
+def resolve_ik_start(scenario: Scenario) -> Scenario:
+    """``scenario`` starting from the best IK solution of pose 1 (``initial_joints = "ik"``).
+
+    The scenario's text gets the numbers in place of ``"ik"``, so the copy in a result folder
+    starts where the run did, whatever later versions of the solver would find.
+    """
+    solutions = [s for s in start_solutions(scenario) if s.meets]
+    if not solutions:
+        raise ScenarioError(
+            scenario.source,
+            "robot.initial_joints",
+            "no IK solution of pose 1 meets the tolerance, d0 and the joint limits",
+            "ik",
+        )
+    best = solutions[0].q
+    numbers = "[" + ", ".join(repr(v) for v in best) + "]"
+    text = _IK_LINE.sub(
+        lambda m: m.group(1) + numbers + '  # was "ik": IK of pose 1 at load time',
+        scenario.text,
+        count=1,
+    )
+    robot = dataclasses.replace(scenario.robot, initial_joints=best)
+    return dataclasses.replace(scenario, robot=robot, text=text)
