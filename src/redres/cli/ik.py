@@ -20,8 +20,8 @@ def register(sub: Any) -> None:
     ik.add_argument(
         "--seed-joints",
         metavar="Q1,Q2,...",
-        help="rank by distance from these joints [rad] (default: the scenario's initial_joints, "
-        'or the middle of the limits with initial_joints = "ik")',
+        help="rank by distance from these joints [rad] (default: the scenario's initial_joints; "
+        'with initial_joints = "ik", the start it resolves to from the middle of the limits)',
     )
     ik.add_argument("--samples", type=int, default=64, help="starts of the numeric solver")
     ik.set_defaults(handler=cmd_ik)
