@@ -15,7 +15,7 @@ TOPP-RA (Pham & Pham 2018) then finds the fastest :math:`\dot s(s)` with
 :math:`\lVert J_v(q(s))\,q'(s) \rVert\,\dot s \le v_{tool}`, on a grid of ``GRID_PER_SEGMENT``
 points per segment, starting and ending at rest. Between grid points :math:`\ddot s` is held
 constant (toppra's ``ParametrizeConstAccel``). TOPP-RA enforces the limits on the grid only, so
-the timed path is evaluated on a finer set (the output samples and five points per grid
+the timed path is evaluated on a finer set (the output samples and four points inside every grid
 interval) and, if any limit is exceeded there, time is stretched uniformly by the smallest
 factor k that brings it back (velocities scale by 1/k, accelerations by 1/k²).
 """
