@@ -252,3 +252,20 @@ def test_time_without_timing_table_is_exit_2(timed_run: Path, tmp_path: Path, ca
     (folder / "scenario.toml").write_text(text[: text.index("[timing]")])
     assert main(["time", str(folder)]) == 2
     assert "timing: no [timing] table" in capsys.readouterr().err
+
+
+def test_repeated_configurations_and_a_still_arm() -> None:
+    from redres.timing import time_parametrize
+    from redres.timing_spec import TimingSpec
+
+    spec = TimingSpec((1.0, 2.0), (3.0, 3.0), sample_period=0.01)
+    rows = np.array([[0.0, 0.0], [0.0, 0.0], [0.2, 0.1], [0.2, 0.1], [0.5, -0.1]])
+    timed = time_parametrize(rows, spec)
+    assert timed.pose_times[0] == timed.pose_times[1] == 0.0
+    assert timed.pose_times[2] == timed.pose_times[3] < timed.pose_times[4] == timed.duration_s
+    for k, t in enumerate(timed.pose_times):
+        assert np.array_equal(timed.q[np.searchsorted(timed.time, t)], rows[k])
+    velocity = np.diff(timed.q, axis=0) / np.diff(timed.time)[:, None]
+    assert np.all(np.abs(velocity) <= np.array([1.0, 2.0]) * SLACK)
+    still = time_parametrize(np.zeros((3, 2)), spec)
+    assert still.duration_s == 0.0 and len(still.time) == 1 and np.all(still.pose_times == 0.0)

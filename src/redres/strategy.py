@@ -187,9 +187,10 @@ def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearanc
     if not step.in_bounds(q):
         reasons.append(_bounds_reason(step, q))
     start = _start_distance(step)
-    if start > position_tolerance:
-        reasons.append(
-            f"the initial joints put the tool {start:.3g} m from pose 1; `redres ik` finds a start"
+    if start > position_tolerance:  # first: at pose 1 it is the likely cause of the others
+        reasons.insert(
+            0,
+            f"the initial joints put the tool {start:.3g} m from pose 1; `redres ik` finds a start",
         )
     return f"target {target} not met: " + ("; ".join(reasons) or "constraints violated")
 
