@@ -74,8 +74,10 @@ def test_initial_joints_ik_resolves_at_load_time_and_the_copy_keeps_the_numbers(
 
 
 def test_planar_initial_joints_ik(tmp_path: Path) -> None:
-    text = builtin_text("paper-circle").replace(
-        "initial_joints = [0.72, 5.49, 5.55, 3.93]", 'initial_joints = "ik"'
+    text = (
+        builtin_text("paper-circle")
+        .replace("initial_joints = [0.72, 5.49, 5.55, 3.93]", 'initial_joints = "ik"')
+        .replace("steps = 120", "steps = 20")
     )
     path = tmp_path / "ik.toml"
     path.write_text(text)
@@ -145,3 +147,21 @@ def test_include_start_must_be_a_boolean(tmp_path: Path, capsys) -> None:
     assert main(["run", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "path.include_start: must be true or false (got 1)" in err
+
+
+def test_initial_joints_ik_without_a_solution_is_exit_2(tmp_path: Path, capsys) -> None:
+    text = builtin_text("paper-circle").replace(
+        "initial_joints = [0.72, 5.49, 5.55, 3.93]", 'initial_joints = "ik"'
+    )
+    path = tmp_path / "far.toml"
+    path.write_text(
+        text.replace(
+            "center = [0.2, 0.0]\nradius = 0.03\nstart_angle",
+            "center = [0.6, 0.0]\nradius = 0.03\nstart_angle",
+        )
+    )
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "robot.initial_joints: no IK solution of pose 1 meets the tolerance" in err
+    assert str(path) in err

@@ -185,8 +185,10 @@ def test_tool_speed_limit_holds_and_binds(timed_run: Path, tmp_path: Path) -> No
 
 
 def test_planar_timing_with_scenario_velocity(tmp_path: Path) -> None:
-    text = builtin_text("paper-circle").replace(
-        'method = "pattern_search"', 'method = "self_motion"'
+    text = (
+        builtin_text("paper-circle")
+        .replace('method = "pattern_search"', 'method = "self_motion"')
+        .replace("steps = 120", "steps = 30")
     )
     text += "\n[timing]\nmax_joint_velocity = 1.0\nmax_joint_acceleration = [4, 4, 4, 4]\n"
     (tmp_path / "p.toml").write_text(text)
@@ -269,3 +271,26 @@ def test_repeated_configurations_and_a_still_arm() -> None:
     assert np.all(np.abs(velocity) <= np.array([1.0, 2.0]) * SLACK)
     still = time_parametrize(np.zeros((3, 2)), spec)
     assert still.duration_s == 0.0 and len(still.time) == 1 and np.all(still.pose_times == 0.0)
+
+
+def test_missing_toppra_names_the_extra_before_solving(tmp_path: Path, capsys, monkeypatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "toppra", None)  # import toppra raises ImportError
+    (tmp_path / "s.toml").write_text(timed_panda_text())
+    assert main(["run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pip install 'redres[timing]'" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_stale_timed_files_go_when_a_run_writes_none(timed_run: Path, tmp_path: Path) -> None:
+    folder = tmp_path / "again"
+    shutil.copytree(timed_run, folder)
+    (tmp_path / "plain.toml").write_text(builtin_text("panda-circle"))
+    args = ["run", str(tmp_path / "plain.toml"), "--method", "gradient_projection"]
+    assert main([*args, "--out", str(folder)]) == 0
+    assert not (folder / "trajectory_timed.csv").exists()
+    assert not (folder / "trajectory.json").exists()
+    summary = json.loads((folder / "summary.json").read_text())
+    assert "duration_s" not in summary and summary["joint_names"][0] == "panda_joint1"

@@ -95,11 +95,13 @@ def finish_timing(run: Run, folder: Path | None) -> Run:
     """``run`` with ``joint_names`` in its summary and, with ``[timing]``, its timed files.
 
     Only a verified success is timed (a controller must not be handed a path that misses a
-    pose); otherwise ``duration_s`` is null, the summary says why and timed files left by an
-    earlier run in the folder are removed.
+    pose); otherwise ``duration_s`` is null and the summary says why. Timed files an earlier
+    run left in the folder are removed whenever this run writes none.
     """
     summary = {**run.summary, "joint_names": joint_names(run.scenario)}
-    if run.scenario.timing is not None:
+    if run.scenario.timing is None:
+        _remove_timed_files(folder)  # an earlier run's: they would not match trajectory.csv
+    else:
         if run.result.success and run.verification.ok:
             try:
                 timed = time_trajectory(run.scenario, run.result.trajectory)
@@ -113,10 +115,14 @@ def finish_timing(run: Run, folder: Path | None) -> Run:
         else:
             reason = "not timed: the run did not meet every pose"
             summary.update({"duration_s": None, "timing": {"error": reason}})
-        if folder is not None:
-            for name in TIMED_FILES:
-                (folder / name).unlink(missing_ok=True)
+        _remove_timed_files(folder)
     return dataclasses.replace(run, summary=summary)
+
+
+def _remove_timed_files(folder: Path | None) -> None:
+    if folder is not None:
+        for name in TIMED_FILES:
+            (folder / name).unlink(missing_ok=True)
 
 
 def time_result_folder(folder: Path) -> tuple[TimedTrajectory, dict[str, Any]]:

@@ -85,6 +85,17 @@ def print_run(run: Run, out_dir: Path) -> None:
         "  verified         " + verdict,
         f"  written to       {out_dir}",
     ]
+    if "duration_s" in s:  # a [timing] table: the timed trajectory, or why there is none
+        timed = s["duration_s"]
+        lines.insert(
+            -1,
+            "  timed            "
+            + (
+                f"{timed:.4f} s (trajectory_timed.csv, trajectory.json)"
+                if timed is not None
+                else s["timing"]["error"]
+            ),
+        )
     print("\n".join(lines))
 
 
