@@ -17,7 +17,7 @@ points per segment, starting and ending at rest. Between grid points :math:`\ddo
 constant (toppra's ``ParametrizeConstAccel``). TOPP-RA enforces the limits on the grid only, so
 the timed path is evaluated on a finer set (the output samples and four points inside every grid
 interval) and, if any limit is exceeded there, time is stretched uniformly by the smallest
-factor k that brings it back (velocities scale by 1/k, accelerations by 1/k²).
+factor k that brings it back (velocities scale by 1/k, accelerations by 1/k²), and checked again.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ from redres.timing_spec import TimingSpec
 
 GRID_PER_SEGMENT = 8
 CHECK_POINTS = 16  # per segment, for the joint-limit check of the interpolant
+STRETCH_ROUNDS = 4
 MIN_GAP = 0.25  # output samples closer than this fraction of the period to a pose are dropped
 
 
@@ -225,15 +226,15 @@ def time_parametrize(
         code = instance.problem_data.return_code
         raise RedresError(f"time parametrisation failed: TOPP-RA found no profile ({code})")
     x = np.asarray(instance.problem_data.sd_vec, dtype=float) ** 2
-    profile = _Profile(grid, x)
-    pose_times = profile.t[path.row_knot * GRID_PER_SEGMENT]
-    times = _sample_times(float(profile.t[-1]), pose_times, spec.sample_period)
-    stretch = _excess(path, profile, times, spec, tool_speed)
-    if stretch > 1.0:
-        stretch *= 1.0 + 1e-9  # rounding must not leave a limit exceeded by 1 ulp
+    stretch = 1.0
+    for _ in range(STRETCH_ROUNDS):  # the samples move with the stretch: check them again
         profile = _Profile(grid, x / stretch**2)
         pose_times = profile.t[path.row_knot * GRID_PER_SEGMENT]
         times = _sample_times(float(profile.t[-1]), pose_times, spec.sample_period)
+        more = _excess(path, profile, times, spec, tool_speed)
+        if more <= 1.0:
+            break
+        stretch *= more * (1.0 + 1e-9)  # rounding must not leave a limit exceeded by 1 ulp
     s, sd, sdd = profile.at(times)
     q, dq, ddq = _motion(path, s, sd, sdd)
     at_pose = np.searchsorted(times, pose_times)
