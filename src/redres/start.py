@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import re
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
@@ -185,7 +186,10 @@ def initial_joints_line(q: tuple[float, ...]) -> str:
 _IK_LINE = re.compile(r"""^(\s*initial_joints\s*=\s*)["']ik["']""", re.MULTILINE)
 
 
-def resolve_ik_start(scenario: Scenario) -> Scenario:
+ScenarioT = TypeVar("ScenarioT", bound=Scenario)
+
+
+def resolve_ik_start(scenario: ScenarioT) -> ScenarioT:
     """``scenario`` starting from the best IK solution of pose 1 (``initial_joints = "ik"``).
 
     The scenario's text gets the numbers in place of ``"ik"``, so the copy in a result folder

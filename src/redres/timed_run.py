@@ -22,6 +22,7 @@ from redres.scenario import Scenario
 if TYPE_CHECKING:
     from redres.runner import Run
     from redres.timing import TimedTrajectory
+    from redres.timing_spec import TimingSpec
 
 TIMED_FILES = ("trajectory_timed.csv", "trajectory.json")
 
@@ -63,10 +64,8 @@ def time_trajectory(scenario: Scenario, trajectory: FloatArray) -> TimedTrajecto
     return time_parametrize(trajectory, scenario.timing, _limits(scenario), speed)
 
 
-def timing_summary(scenario: Scenario, timed: TimedTrajectory) -> dict[str, Any]:
-    """What ``summary.json`` says about a timed trajectory."""
-    spec = scenario.timing
-    assert spec is not None
+def timing_summary(spec: TimingSpec, timed: TimedTrajectory) -> dict[str, Any]:
+    """What ``summary.json`` says about a trajectory timed within ``spec``."""
     return {
         "duration_s": timed.duration_s,
         "timing": {
@@ -108,7 +107,7 @@ def finish_timing(run: Run, folder: Path | None) -> Run:
             except RedresError as error:
                 summary.update({"duration_s": None, "timing": {"error": str(error)}})
             else:
-                summary.update(timing_summary(run.scenario, timed))
+                summary.update(timing_summary(run.scenario.timing, timed))
                 if folder is not None:
                     write_timing(folder, run.scenario, timed)
                 return dataclasses.replace(run, summary=summary)
@@ -145,6 +144,10 @@ def time_result_folder(folder: Path) -> tuple[TimedTrajectory, dict[str, Any]]:
         )
     timed = time_trajectory(scenario, trajectory)
     write_timing(folder, scenario, timed)
-    summary = {**summary, "joint_names": joint_names(scenario), **timing_summary(scenario, timed)}
+    summary = {
+        **summary,
+        "joint_names": joint_names(scenario),
+        **timing_summary(scenario.timing, timed),
+    }
     write_text_atomic(folder / "summary.json", summary_json(summary))
     return timed, summary

@@ -89,9 +89,7 @@ def parse_spatial_scenario(root: Table, text: str, base_dir: Path | None) -> Spa
     if root.table("robot").raw("initial_joints") == "ik":
         from redres.start import resolve_ik_start
 
-        started = resolve_ik_start(scenario)
-        assert isinstance(started, SpatialScenario)
-        return started
+        return resolve_ik_start(scenario)
     return scenario
 
 
