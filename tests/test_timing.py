@@ -15,6 +15,8 @@ from xml.etree import ElementTree
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 pytest.importorskip("toppra")
 pytest.importorskip("yourdfpy")
@@ -294,3 +296,34 @@ def test_stale_timed_files_go_when_a_run_writes_none(timed_run: Path, tmp_path: 
     assert not (folder / "trajectory.json").exists()
     summary = json.loads((folder / "summary.json").read_text())
     assert "duration_s" not in summary and summary["joint_names"][0] == "panda_joint1"
+
+
+@given(
+    st.integers(2, 4),
+    st.integers(2, 9),
+    st.integers(0, 2**32 - 1),
+    st.floats(0.2, 3.0),
+    st.floats(0.5, 20.0),
+)
+def test_random_paths_stay_within_limits_and_visit_every_row(
+    n: int, rows: int, seed: int, v_max: float, a_max: float
+) -> None:
+    from redres.timing import time_parametrize
+    from redres.timing_spec import TimingSpec
+
+    rng = np.random.default_rng(seed)
+    path = np.cumsum(rng.normal(0.0, 0.3, (rows, n)), axis=0)
+    velocity_limits = v_max * rng.uniform(0.5, 1.5, n)
+    acceleration_limits = a_max * rng.uniform(0.5, 1.5, n)
+    spec = TimingSpec(tuple(velocity_limits), tuple(acceleration_limits), sample_period=0.01)
+    timed = time_parametrize(path, spec)
+    t = timed.time
+    assert t[0] == 0.0 and np.all(np.diff(t) > 0)
+    velocity = np.diff(timed.q, axis=0) / np.diff(t)[:, None]
+    acc = 2 * np.diff(velocity, axis=0) / (t[2:] - t[:-2])[:, None]
+    assert np.all(np.abs(velocity) <= velocity_limits * SLACK)
+    assert np.all(np.abs(acc) <= acceleration_limits * SLACK)
+    rows_at = np.searchsorted(t, timed.pose_times)
+    assert np.array_equal(timed.q[rows_at], path) and np.all(np.diff(rows_at) >= 0)
+    bound = np.sum(np.max(np.abs(np.diff(path, axis=0)) / velocity_limits, axis=1))
+    assert timed.duration_s >= bound
