@@ -22,6 +22,7 @@ from redres.extras import URDF, Extra
 
 if TYPE_CHECKING:
     from redres.problem import Problem
+    from redres.robots.base import FloatArray
     from redres.scenario import Scenario
     from redres.schema import Table
     from redres.verification import Verification
@@ -41,6 +42,8 @@ class RobotKind:
             expect_complete)``.
         copy_files: writes ``scenario.toml`` and the files it names into a result folder
             ``(out_dir, scenario, header)``.
+        pose_ik: numeric IK of one pose from many starts ``(scenario, starts (B, n), target)
+            -> (B, n)`` (start configurations, :mod:`redres.start`).
         drawing: the module of :mod:`redres.plots` that draws it (the plots sit at the edge,
             so the kind names the module instead of importing it).
     """
@@ -51,6 +54,7 @@ class RobotKind:
     build_problem: Callable[[Any], Problem]
     verify: Callable[..., Verification]
     copy_files: Callable[[Path, Any, str], None]
+    pose_ik: Callable[[Any, FloatArray, FloatArray], FloatArray]
     drawing: str
 
 

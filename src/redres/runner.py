@@ -133,6 +133,10 @@ def run_scenario(
     if plan is None:
         plan = plan_scenario_run(scenario, method, options, keep_going=keep_going)
     check_method_kind(plan.method, scenario.kind)  # refuse before any work
+    if scenario.timing is not None:  # a missing extra fails before the solve, not after it
+        from redres.timing import import_toppra
+
+        import_toppra()
     problem = kind_of(scenario).build_problem(scenario)
     options_dict = plan.options_dict
     last_write = [time.monotonic()]
@@ -171,7 +175,9 @@ def run_scenario(
             last_write[0] = time.monotonic()
 
     result = resolve(problem, plan=plan, on_step=on_step)
-    run = make_run(result)
+    from redres.timed_run import finish_timing  # [timing]: the timed files, in one hook
+
+    run = finish_timing(make_run(result), folder)
     write(run)
     return run
 

@@ -17,6 +17,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from redres.robots.base import FloatArray
+from redres.timing_spec import TimingSpec
 
 Norm = Literal[1, 2, "inf"]
 
@@ -35,6 +36,11 @@ class RobotDescription(Protocol):
     @property
     def initial_joints(self) -> tuple[float, ...]:
         """Configuration before pose 1 [rad] (or [m] for prismatic joints)."""
+        ...
+
+    @property
+    def joint_limits(self) -> tuple[tuple[float, float], ...] | None:
+        """``[lower, upper]`` per joint [rad] (±inf where unlimited), or ``None``."""
         ...
 
 
@@ -92,6 +98,8 @@ class Scenario:
     """The TOML text the scenario was read from (written next to the results)."""
     poses_file: str | None = None
     """The poses CSV of a ``poses`` path read from a file (absolute path), if any."""
+    timing: TimingSpec | None = None
+    """The ``[timing]`` limits (present: the run also writes a timed trajectory)."""
 
     @property
     def n_poses(self) -> int:

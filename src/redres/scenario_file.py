@@ -59,6 +59,10 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
     kind = get_kind(name)
     scenario = kind.parse(root, text, base_dir)
     check_method_takes_kind(root, scenario.solver.method, kind.name, kind.label)
+    if robot.raw("initial_joints", None) == "ik":  # the kind read a placeholder start
+        from redres.start import resolve_ik_start
+
+        return resolve_ik_start(scenario)
     return scenario
 
 

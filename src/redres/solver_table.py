@@ -10,7 +10,17 @@ from redres.errors import OptionError, UnknownNameError
 from redres.scenario import SolverSpec
 from redres.schema import Table
 
-TOP_KEYS = ("name", "seed", "robot", "path", "tolerance", "obstacles", "clearance", "solver")
+TOP_KEYS = (
+    "name",
+    "seed",
+    "robot",
+    "path",
+    "tolerance",
+    "obstacles",
+    "clearance",
+    "solver",
+    "timing",
+)
 """The top-level tables and keys of a scenario file."""
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from redres.kinds import RobotKind, register_kind
 from redres.planar.files import write_planar_scenario_copy
+from redres.planar.ik import pose_ik
 from redres.planar.problem import build_planar_problem
 from redres.planar.scenario_file import parse_planar_scenario
 from redres.planar.verify import verify_planar_trajectory
@@ -16,6 +17,7 @@ register_kind(
         build_problem=build_planar_problem,
         verify=verify_planar_trajectory,
         copy_files=write_planar_scenario_copy,
+        pose_ik=pose_ik,
         drawing="redres.plots.planar_drawing",
     )
 )

@@ -18,6 +18,7 @@ redundant ones a sampler fixes) keep their values.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -114,3 +115,36 @@ def solve_ik(
         step = np.where(done[:, None], 0.0, step)
         q[:, mask] = np.clip(q[:, mask] + step, lo, hi)
     return IkResult(q, e_pos, e_rot, iterations, evaluations)
+
+
+START_ROUNDS = 40
+"""Rounds of three damped-Newton steps each in :func:`pose_ik`."""
+START_DAMPING = 1e-2
+"""λ [m] of :func:`pose_ik`: far from a solution, small steps converge from more starts."""
+
+
+def pose_ik(scenario: Any, starts: FloatArray, target: FloatArray) -> FloatArray:
+    """Configurations ``(B, n)`` reached from ``starts`` towards the pose ``target`` ``(7,)``
+    (the URDF kind's IK of one pose, for :mod:`redres.start`)."""
+    from redres.spatial.problem import build_spatial_problem
+    from redres.spatial.rotations import quaternion_to_matrix
+
+    chain = build_spatial_problem(scenario).spatial_chain
+    rotation = quaternion_to_matrix(target[3:])
+    q = starts
+    # Rounds of a few steps each: solve_ik gives up on starts still far off after three steps
+    # (right when tracking a path from the last pose, not from random starts).
+    for _ in range(START_ROUNDS):
+        result = solve_ik(
+            chain,
+            q,
+            target[:3],
+            rotation,
+            free_axis=scenario.tolerance.free_axis,
+            damping=START_DAMPING,
+            max_iterations=3,
+        )
+        q = result.q
+        if np.all(result.position_error < 1e-10):
+            break
+    return q

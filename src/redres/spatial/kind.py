@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from redres.kinds import RobotKind, register_kind
+from redres.spatial.ik import pose_ik
 from redres.spatial.problem import build_spatial_problem
 from redres.spatial.running import write_spatial_scenario_copy
 from redres.spatial.scenario_file import parse_spatial_scenario
@@ -16,6 +17,7 @@ register_kind(
         build_problem=build_spatial_problem,
         verify=verify_spatial_trajectory,
         copy_files=write_spatial_scenario_copy,
+        pose_ik=pose_ik,
         drawing="redres.plots.spatial_drawing",
     )
 )
