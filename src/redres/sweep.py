@@ -219,6 +219,9 @@ def write_sweep(
     write_text_atomic(root / "sweep.json", json_text(data))
 
 
-def format_sweep(points: Sequence[SweepPoint], rows: Sequence[CompareRow]) -> str:
-    """The sweep as a fixed-width table, one row per point."""
-    return format_table(rows, [point.label for point in points], label_header="settings")
+def format_sweep(
+    points: Sequence[SweepPoint], rows: Sequence[CompareRow], width: int | None = None
+) -> str:
+    """The sweep as a fixed-width table, one row per point (``width``: as :func:`format_table`)."""
+    labels = [point.label for point in points]
+    return format_table(rows, labels, label_header="settings", width=width)

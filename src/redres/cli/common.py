@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import signal
 import sys
+import textwrap
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 from redres.errors import OutputError, ScenarioError, UnknownNameError
 from redres.methods import METHODS, method_names
@@ -19,11 +22,50 @@ from redres.scenario_file import load_scenario
 EXIT_OK, EXIT_UNMET, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
+TABLE_WIDTH = 100
+"""Characters a compare/sweep table fits by default when stdout is not a terminal."""
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """argparse's help, wrapped between words only: ``dynamic_programming`` and ``built-in``
+    stay whole (argparse's default breaks long words and hyphens)."""
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        text = " ".join(text.split())
+        return textwrap.wrap(text, width, break_long_words=False, break_on_hyphens=False)
+
+
 class Parser(argparse.ArgumentParser):
     """argparse with exit code 2 and a one-line message for usage errors."""
 
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_INPUT, f"error: {message} (see '{self.prog} --help')\n")
+
+
+def add_wide_flag(parser: argparse.ArgumentParser) -> None:
+    """``--wide``: every column of the table, whatever the terminal's width."""
+    parser.add_argument(
+        "--wide",
+        action="store_true",
+        help=f"print every column of the table (default: fit the terminal, {TABLE_WIDTH} "
+        "columns when not a terminal)",
+    )
+
+
+def table_width(args: argparse.Namespace) -> int | None:
+    """The width the printed table must fit: ``None`` with ``--wide``, else the terminal's
+    (``TABLE_WIDTH`` when stdout is not a terminal: a log keeps the compact table)."""
+    if getattr(args, "wide", False):
+        return None
+    try:
+        interactive = sys.stdout.isatty()
+    except (AttributeError, ValueError):
+        interactive = False
+    return shutil.get_terminal_size((TABLE_WIDTH, 24)).columns if interactive else TABLE_WIDTH
 
 
 def load_with_method(name: str, method: str | None) -> tuple[Scenario, str]:

@@ -14,11 +14,14 @@ from typing import Any
 from redres.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
+    add_wide_flag,
     default_out_dir,
     prepare_out_dir,
     sigterm_as_interrupt,
+    table_width,
 )
 from redres.compare import (
+    CompareRow,
     ComparisonInterrupted,
     compare_methods,
     format_table,
@@ -42,7 +45,7 @@ def register(sub: Any) -> None:
     )
     compare.add_argument(
         "--methods",
-        help=f"comma-separated method names (default: all: {','.join(method_names())})",
+        help=f"comma-separated method names (default: all: {', '.join(method_names())})",
     )
     compare.add_argument(
         "--out",
@@ -58,8 +61,10 @@ def register(sub: Any) -> None:
     compare.add_argument(
         "--plot",
         action="store_true",
-        help="also write compare.png (redres plot DIR draws each method's pictures)",
+        help="also write compare.png of the methods that wrote a trajectory (redres plot DIR "
+        "draws each method's pictures)",
     )
+    add_wide_flag(compare)
     compare.set_defaults(handler=cmd_compare)
 
 
@@ -102,15 +107,28 @@ def cmd_compare(args: argparse.Namespace) -> int:
         except ComparisonInterrupted as stop:
             write_comparison(out_dir, scenario, stop.rows)
             print(f"interrupted: {len(stop.rows)} of {len(names)} methods written to {out_dir}")
-            print(format_table(stop.rows))
+            print(format_table(stop.rows, width=table_width(args)))
             return EXIT_INTERRUPTED
         bar.update(1)
     write_comparison(out_dir, scenario, rows)
-    if args.plot:
-        from redres.plots import write_compare_plot
-
-        print(f"pictures         {write_compare_plot(out_dir, names)}")
     plural = "" if len(rows) == 1 else "s"
     print(f"scenario {scenario.name}: {len(rows)} method{plural}, written to {out_dir}")
-    print(format_table(rows))
+    print(format_table(rows, width=table_width(args)))
+    if args.plot:
+        print_compare_plot(out_dir, rows)
     return EXIT_OK
+
+
+def print_compare_plot(out_dir: Path, rows: list[CompareRow]) -> None:
+    """Draw ``compare.png`` from the methods that wrote a trajectory and say which are not in
+    it, and why (a refused method, a missing extra): the table above still has their rows."""
+    from redres.plots import write_compare_plot
+
+    drawn = [row.method for row in rows if (Path(row.out_dir) / "trajectory.csv").is_file()]
+    left_out = [row.method for row in rows if row.method not in drawn]
+    if drawn:
+        print(f"pictures         {write_compare_plot(out_dir, drawn)}")
+    else:
+        print("pictures         none: no method wrote a trajectory")
+    if left_out:
+        print(f"  not drawn: {', '.join(left_out)} (no trajectory: see failures above)")

@@ -15,12 +15,14 @@ from typing import Any
 from redres.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
+    add_wide_flag,
     default_out_dir,
     load_with_method,
     note_dropped_options,
     note_no_step_box,
     output_folder,
     sigterm_as_interrupt,
+    table_width,
 )
 from redres.compare import CompareRow
 from redres.errors import RedresError
@@ -87,6 +89,7 @@ def register(sub: Any) -> None:
         action="store_true",
         help="also write sweep.png (results against the last --set option; extra 'plots')",
     )
+    add_wide_flag(sweep)
     sweep.set_defaults(handler=cmd_sweep)
 
 
@@ -137,14 +140,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             names = [name for name, _ in points[0].settings]
             write_sweep(out_dir, scenario, method, stop.points, stop.rows, names)
             print(f"interrupted: {len(stop.rows)} of {len(points)} runs written to {out_dir}")
-            print(format_sweep(stop.points, stop.rows))
+            print(format_sweep(stop.points, stop.rows, table_width(args)))
             return EXIT_INTERRUPTED
     write_sweep(out_dir, scenario, method, points, rows)
+    plural = "" if len(rows) == 1 else "s"
+    print(f"scenario {scenario.name}, {method}: {len(rows)} run{plural}, written to {out_dir}")
+    print(format_sweep(points, rows, table_width(args)))
     if args.plot:
         from redres.plots import write_sweep_plot
 
         print(f"pictures         {write_sweep_plot(out_dir)}")
-    plural = "" if len(rows) == 1 else "s"
-    print(f"scenario {scenario.name}, {method}: {len(rows)} run{plural}, written to {out_dir}")
-    print(format_sweep(points, rows))
     return EXIT_OK
