@@ -120,8 +120,7 @@ def test_an_interrupted_sweep_keeps_the_finished_points(short_scenario, tmp_path
     assert not (tmp_path / "gain=0.05").exists()
 
 
-def test_dask_workers_give_the_same_files_in_the_same_order(short_scenario, tmp_path) -> None:
-    pytest.importorskip("dask.distributed")
+def test_local_workers_give_the_same_files_in_the_same_order(short_scenario, tmp_path) -> None:
     points = sweep_grid("gradient_projection", ["gain=0.01,0.02,0.05"])
     serial = run_sweep(short_scenario, "gradient_projection", points, tmp_path / "serial")
     parallel = run_sweep(
@@ -201,8 +200,8 @@ def test_failing_jobs_do_not_end_the_others_serially() -> None:
 
 
 def test_a_raising_job_and_a_dead_worker_are_failures_not_the_end(tmp_path: Path) -> None:
-    pytest.importorskip("dask.distributed")
     from redres.parallel import JobFailure, map_completed
+    from redres.process_pool import WorkerDied
 
     items = [0, 1, 2, 3, 4, 5]
     out = list(map_completed(_square_or_fail, items, workers=2))
@@ -210,13 +209,13 @@ def test_a_raising_job_and_a_dead_worker_are_failures_not_the_end(tmp_path: Path
     results = dict(out)
     assert isinstance(results[2], JobFailure) and "job 2 fails" in str(results[2].error)
     assert isinstance(results[3], JobFailure)  # it killed every worker that tried it
-    assert type(results[3].error).__name__ == "KilledWorker"
+    assert isinstance(results[3].error, WorkerDied)
     for index in (0, 1, 4, 5):
-        # dask also fails a job that was queued on a worker each time it died (its
-        # allowed-failures); the others return their value.
+        # A job that shared a pool with the killer is tried again, each at most 3 times (as
+        # dask's allowed-failures); the others return their value.
         value = results[index]
         assert value == index * index or (
-            isinstance(value, JobFailure) and type(value.error).__name__ == "KilledWorker"
+            isinstance(value, JobFailure) and isinstance(value.error, WorkerDied)
         )
     assert any(results[index] == index * index for index in (0, 1, 4, 5))
 

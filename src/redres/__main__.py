@@ -4,4 +4,5 @@ import sys
 
 from redres.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # a spawned worker process imports this module again: no second run
+    sys.exit(main())

@@ -147,12 +147,15 @@ def run_sweep(
     workers: int = 1,
     scheduler: str | None = None,
     on_done: Callable[[SweepPoint, CompareRow], None] | None = None,
+    dask_logs: bool = False,
 ) -> list[CompareRow]:
     """Run ``method`` at every point; the rows come back in the order of ``points``.
 
     The options of a point are :func:`scenario_options` with the point's values over them.
     A point whose run raised, or whose worker died, gets a row with status ``error`` and the
-    reason. With ``workers`` > 1 or a ``scheduler`` the folders of points still running when
+    reason. ``workers`` > 1 runs the points on that many local processes (at most one per
+    point), a ``scheduler`` on a dask cluster (``dask_logs``: let its log lines through). With
+    either, the folders of points still running when
     the sweep is interrupted may be completed afterwards; only ``sweep.csv`` lists finished
     points.
 
@@ -169,7 +172,10 @@ def run_sweep(
     ]
     done: dict[int, CompareRow] = {}
     try:
-        for index, out in map_completed(run_job, jobs, workers=workers, scheduler=scheduler):
+        jobs_done = map_completed(
+            run_job, jobs, workers=workers, scheduler=scheduler, dask_logs=dask_logs
+        )
+        for index, out in jobs_done:
             row = (
                 error_row(scenario, method, jobs[index].out_dir, out.error, None)
                 if isinstance(out, JobFailure)

@@ -9,6 +9,7 @@ written).
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -74,12 +75,18 @@ def register(sub: Any) -> None:
         "--workers",
         type=int,
         default=1,
-        help="run the points on this many local processes (needs redres[dist]; default 1)",
+        help="run the points on this many local processes (no extra needed; at most one per "
+        "point; default 1)",
     )
     sweep.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         help="run the points on a running dask cluster (tcp://host:8786; needs redres[dist])",
+    )
+    sweep.add_argument(
+        "--dask-logs",
+        action="store_true",
+        help="with --scheduler: show dask's own log lines (heartbeats, reconnections) on stderr",
     )
     sweep.add_argument(
         "--keep-going", action="store_true", help="carry every run past poses it cannot meet"
@@ -91,6 +98,30 @@ def register(sub: Any) -> None:
     )
     add_wide_flag(sweep)
     sweep.set_defaults(handler=cmd_sweep)
+
+
+def bounded_workers(workers: int, points: int) -> int:
+    """``--workers`` capped at the number of points, with a note on stderr when capped, and a
+    warning above the CPUs this process may use (the runs then share them and take longer)."""
+    from redres.process_pool import usable_cpus
+
+    if workers < 1:
+        raise RedresError(f"--workers {workers}: must be >= 1")
+    if workers > points:
+        print(
+            f"note: --workers {workers}: {points} point{'s' if points != 1 else ''} to run, "
+            f"so {points} process{'es' if points != 1 else ''}",
+            file=sys.stderr,
+        )
+        workers = points
+    cpus = usable_cpus()
+    if workers > cpus:
+        print(
+            f"warning: --workers {workers} is above the {cpus} CPU{'s' if cpus != 1 else ''} "
+            "here: the runs share them, so the sweep takes longer, not less",
+            file=sys.stderr,
+        )
+    return workers
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -106,10 +137,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 f"{error} (checked against {method}, the scenario's method; another: --method)"
             ) from None
         raise
-    if args.workers > 1 or args.scheduler:  # fail before solving when dask is missing
+    if args.scheduler:  # fail before solving when dask is missing
         from redres.parallel import require_distributed
 
         require_distributed()
+    workers = args.workers if args.scheduler else bounded_workers(args.workers, len(points))
     require_extras(method)
     if args.plot:  # fail before solving when the picture cannot be drawn
         from redres.plots.backend import require_matplotlib
@@ -132,9 +164,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                     points,
                     out_dir,
                     keep_going=args.keep_going,
-                    workers=args.workers,
+                    workers=workers,
                     scheduler=args.scheduler,
                     on_done=progress,
+                    dask_logs=args.dask_logs,
                 )
         except SweepInterrupted as stop:
             names = [name for name, _ in points[0].settings]
