@@ -24,11 +24,19 @@ How to use it:
 
 * A loop with its own stages (a DP over the poses, a grid): ``bar.update()`` per stage, and
   ``bar.describe(text)`` for a short status such as the current layer size.
+
+* Compiled kernels: inside ``with bar.watching_compiles():`` the bar says :data:`COMPILING`
+  while numba compiles (a cache miss: the first run on a machine, or after an upgrade; a
+  kernel loaded from numba's disk cache is not a compile), and the time spent compiling is
+  left out of the rate, so the ETA is the solve's own (the first run on a fresh machine
+  showed ``1/120 eta 38:08`` after 25 s of compiling, for a solve of about a second).
 """
 
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from types import TracebackType
 from typing import Any, TextIO
 
@@ -39,6 +47,8 @@ BAR_FORMAT = "{desc} {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} eta {remainin
 ``paper-circle pattern_search  50%|######      | 60/120 eta 00:06, Σ|Δq| 6.420 rad``."""
 MAX_DESCRIPTION = 28
 """Longer descriptions are cut to this many characters (ending in "…")."""
+COMPILING = "compiling kernels (first run only, about 30 s)"
+"""What the bar says while numba compiles a kernel."""
 
 
 def short_description(text: str, limit: int = MAX_DESCRIPTION) -> str:
@@ -54,6 +64,7 @@ class ProgressBar:
 
     def __init__(self, bar: Any | None) -> None:
         self._bar = bar
+        self._before_compile = ""
 
     @property
     def enabled(self) -> bool:
@@ -80,6 +91,48 @@ class ProgressBar:
         if self._bar is not None:
             self.describe(f"\u03a3|\u0394q| {result.total_displacement_l1:.3f} rad")
             self.set(len(result.steps))
+
+    @contextmanager
+    def watching_compiles(self, enabled: bool = True) -> Iterator[None]:
+        """Say :data:`COMPILING` while numba compiles, and keep the compile out of the ETA.
+
+        Listens to numba's ``numba:compile`` event, which fires only when a function is
+        compiled, not when it is loaded from the disk cache. Without numba, or with the bar
+        disabled, or ``enabled`` false (a method that compiles nothing), nothing is done and
+        numba is not imported for it.
+        """
+        if self._bar is None or not enabled or not _numba_installed():
+            yield
+            return
+        from numba.core import event
+
+        depth = _CompileDepth(self)
+
+        class Listener(event.Listener):  # numba checks the type; its import stays lazy
+            def on_start(self, ev: Any) -> None:
+                depth.start()
+
+            def on_end(self, ev: Any) -> None:
+                depth.end()
+
+        listener = Listener()
+        event.register("numba:compile", listener)
+        try:
+            yield
+        finally:
+            event.unregister("numba:compile", listener)
+
+    def _compile_started(self) -> None:
+        if self._bar is not None:
+            self._before_compile = self._bar.postfix or ""
+            self._bar.set_postfix_str(COMPILING, refresh=True)
+
+    def _compile_ended(self) -> None:
+        if self._bar is not None:
+            # tqdm's rate counts from the last print: restart it now, so the compile's time
+            # is not taken for the time of the poses done meanwhile.
+            self._bar.unpause()
+            self._bar.set_postfix_str(self._before_compile, refresh=False)
 
     def close(self) -> None:
         """Remove the bar from the terminal."""
@@ -139,6 +192,30 @@ def progress_bar(
         bar_format=BAR_FORMAT,
     )
     return ProgressBar(bar)
+
+
+def _numba_installed() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
+
+
+class _CompileDepth:
+    """Tells a :class:`ProgressBar` when the outermost of nested compiles starts and ends."""
+
+    def __init__(self, bar: ProgressBar) -> None:
+        self.bar = bar
+        self.depth = 0  # a kernel compiles the kernels it calls inside its own compile
+
+    def start(self) -> None:
+        self.depth += 1
+        if self.depth == 1:
+            self.bar._compile_started()
+
+    def end(self) -> None:
+        self.depth = max(0, self.depth - 1)
+        if self.depth == 0:
+            self.bar._compile_ended()
 
 
 def _isatty(stream: TextIO) -> bool:

@@ -84,6 +84,13 @@ def load_with_method(name: str, method: str | None) -> tuple[Scenario, str]:
     return scenario, chosen
 
 
+def uses_numba(method: str) -> bool:
+    """Whether ``method`` runs numba kernels (that may compile on a first run)."""
+    from redres.methods import method_extras
+
+    return "numba" in sys.modules or any(e.package == "numba" for e in method_extras(method))
+
+
 def default_out_dir(scenario: Scenario, suffix: str) -> Path:
     """``results/<label>-<suffix>``: the label is the file's stem for a scenario file.
 

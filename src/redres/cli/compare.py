@@ -19,6 +19,7 @@ from redres.cli.common import (
     prepare_out_dir,
     sigterm_as_interrupt,
     table_width,
+    uses_numba,
 )
 from redres.compare import (
     CompareRow,
@@ -89,7 +90,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         get_method(name)
     out_dir = prepare_out_dir(args.out or default_out_dir(scenario, "compare"))
     # One step per method, drawn only on a terminal: logs and pipes stay quiet.
-    with progress_bar(len(names), "compare", unit="method") as bar:
+    bar = progress_bar(len(names), "compare", unit="method")
+    with bar, bar.watching_compiles(any(uses_numba(name) for name in names)):
         started = 0
 
         def progress(name: str) -> None:

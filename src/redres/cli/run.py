@@ -16,6 +16,7 @@ from redres.cli.common import (
     note_no_step_box,
     output_folder,
     sigterm_as_interrupt,
+    uses_numba,
 )
 from redres.errors import RedresError
 from redres.methods import method_names, require_extras
@@ -100,7 +101,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     note_no_step_box(scenario, method)
     bar = progress_bar(scenario.n_poses, f"{scenario.name} {method}")
     out = args.out or default_out_dir(scenario, method)
-    with output_folder(out) as out_dir, sigterm_as_interrupt(), bar:
+    compiles = bar.watching_compiles(uses_numba(method))
+    with output_folder(out) as out_dir, sigterm_as_interrupt(), bar, compiles:
         run = run_scenario(
             scenario,
             method,

@@ -24,6 +24,7 @@ from redres.cli.common import (
     output_folder,
     sigterm_as_interrupt,
     table_width,
+    uses_numba,
 )
 from redres.compare import CompareRow
 from redres.errors import RedresError
@@ -150,7 +151,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     note_dropped_options(scenario, method)
     note_no_step_box(scenario, method)
     out = args.out or default_out_dir(scenario, f"sweep-{method}")
-    with output_folder(out) as out_dir, progress_bar(len(points), "sweep", unit="run") as bar:
+    bar = progress_bar(len(points), "sweep", unit="run")
+    compiles = bar.watching_compiles(workers == 1 and uses_numba(method))  # this process only
+    with output_folder(out) as out_dir, bar, compiles:
 
         def progress(point: SweepPoint, row: CompareRow) -> None:
             bar.describe(point.label)
