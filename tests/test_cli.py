@@ -95,20 +95,20 @@ def _line_after(lines: list[str], prefix: str) -> str:
 def test_methods_say_which_extra_they_need_and_whether_it_is_here(capsys, monkeypatch) -> None:
     assert main(["methods"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    genetic = _line_after(lines, "genetic:")
+    genetic = _line_after(lines, "genetic (")
     assert genetic.startswith("    needs redres[ga] (pymoo")
     assert genetic.endswith(": installed") == (importlib.util.find_spec("pymoo") is not None)
-    assert _line_after(lines, "pattern_search:").startswith("    faster with redres[fast] (numba")
-    for name in ("self_motion:", "dynamic_programming:"):
+    assert _line_after(lines, "pattern_search (").startswith("    faster with redres[fast] (numba")
+    for name in ("self_motion (", "dynamic_programming ("):
         assert _line_after(lines, name).startswith("    faster with redres[fast] (numba")
-    assert _line_after(lines, "sampled_dynamic_programming:").startswith(
+    assert _line_after(lines, "sampled_dynamic_programming (").startswith(
         "    needs redres[urdf] (yourdfpy"
     )
-    assert not _line_after(lines, "slsqp:").startswith("    ")  # core dependencies only
-    assert lines[-1].startswith("spatial scenarios, any method: needs redres[urdf] (yourdfpy")
+    assert not _line_after(lines, "slsqp (").startswith("    ")  # core dependencies only
+    assert lines[-1].startswith("spatial (URDF) scenarios: needs redres[urdf] (yourdfpy")
     monkeypatch.setitem(sys.modules, "pymoo", None)  # as if the extra were not installed
     assert main(["methods"]) == 0
-    genetic = _line_after(capsys.readouterr().out.splitlines(), "genetic:")
+    genetic = _line_after(capsys.readouterr().out.splitlines(), "genetic (")
     assert genetic.endswith(": not installed: pip install 'redres[ga]'")
 
 

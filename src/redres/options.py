@@ -89,6 +89,9 @@ def _attribute_docs(doc: str) -> dict[str, str]:
 def _plain(text: str) -> str:
     """Docstring markup as plain text: ``:math:`k``` and ``:mod:`~a.b``` lose their roles."""
     text = text.replace("``None``", "unset")  # what a file leaves out; TOML has no None
+    # "See :data:`~redres...TieBreak`." points Python readers at a type; on a terminal it is a
+    # name the user cannot use.
+    text = re.sub(r"\s*See :\w+:`[^`]*`\.?", "", text)
     text = re.sub(r":\w+:`~?(?:[\w.]*\.)?([^`]*)`", r"\1", text)
     for command, letter in _GREEK.items():
         text = text.replace(command, letter)

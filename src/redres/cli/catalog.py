@@ -54,24 +54,47 @@ def extra_line(extra: Extra) -> str:
     return f"{verb} redres[{extra.name}] ({extra.package}: {extra.purpose}): {state}"
 
 
+def robot_kinds(name: str) -> str:
+    """``planar arms only``, ``spatial (URDF) arms only`` or ``planar and spatial arms``."""
+    from redres.spatial.scenario_file import SPATIAL_METHODS
+
+    declared = getattr(get_method(name), "robot_kinds", None)  # the registry, once it says
+    if declared is not None:
+        kinds = set(declared)
+        planar, spatial = "planar" in kinds, bool(kinds - {"planar"})
+    else:
+        spatial = name in SPATIAL_METHODS
+        planar = name not in SPATIAL_ONLY
+    if planar and spatial:
+        return "planar and spatial arms"
+    return "planar arms only" if planar else "spatial (URDF) arms only"
+
+
+SPATIAL_ONLY = ("sampled_dynamic_programming",)
+"""Methods that refuse planar arms (until the method registry declares each method's kinds)."""
+
+
 def cmd_methods(args: argparse.Namespace) -> int:
     if args.name is not None:
         return print_method_options(args.name)
     for name in method_names():
-        print(f"{name}: {METHODS[name].summary}")
+        print(f"{name} ({robot_kinds(name)}): {METHODS[name].summary}")
         for extra in method_extras(name):
             print(f"    {extra_line(extra)}")
-    print(f"spatial scenarios, any method: {extra_line(URDF)}")
+    print(f"spatial (URDF) scenarios: {extra_line(URDF)}")
     return EXIT_OK
 
 
 def print_method_options(name: str) -> int:
     """One method: its summary, extras, and every option with its default and description."""
     method = get_method(name)
-    print(f"{name}: {method.summary}")
+    print(f"{name} ({robot_kinds(name)}): {method.summary}")
     for extra in method_extras(name):
         print(f"    {extra_line(extra)}")
-    print("options ([solver.options] in a scenario file, --set in redres sweep):")
+    print(
+        "options ([solver.options] in a scenario file; --set NAME=VALUE in redres run, "
+        "--set NAME=V1,V2 in redres sweep):"
+    )
     for option in describe_options(method.options_type):
         default = "(unset)" if option.default is None else toml_value(option.default)
         print(f"  {option.name} = {default}")

@@ -60,6 +60,11 @@ def register(sub: Any) -> None:
         action="store_true",
         help="also draw arm.png, joints.png, clearance.png and motion.gif (extra 'plots')",
     )
+    run.add_argument(
+        "--no-gif",
+        action="store_true",
+        help="with --plot: skip motion.gif (most of --plot's time)",
+    )
     run.set_defaults(handler=cmd_run)
 
 
@@ -115,7 +120,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.plot and run.result.status is not Status.INTERRUPTED:
         from redres.cli.plot import write_run_plots
 
-        write_run_plots(out_dir)
+        write_run_plots(out_dir, gif=not args.no_gif)
     return exit_code(run)
 
 
