@@ -77,11 +77,37 @@ def toml_repr(value: object) -> str:
     return repr(value)
 
 
+def closest_name(name: str, valid: Iterable[str]) -> str | None:
+    """The valid name a user most likely meant by ``name``, or ``None``.
+
+    In turn: the same name in another case; the one valid name that starts with ``name`` or
+    contains it (``paper`` -> ``paper-circle``), or the closest of several such; the closest
+    by :func:`difflib.get_close_matches` (a typo: ``pattern_serch`` -> ``pattern_search``).
+    """
+    names = list(valid)
+    folded = name.casefold()
+    for candidate in names:
+        if candidate.casefold() == folded:
+            return candidate
+    if len(folded) >= 3:  # "a" is in every name: a prefix that short suggests nothing
+        for test in (str.startswith, str.__contains__):
+            partial = [c for c in names if test(c.casefold(), folded)]
+            if partial:
+                ranked = difflib.get_close_matches(name, partial, n=1, cutoff=0.0)
+                return ranked[0] if ranked else partial[0]
+    close = difflib.get_close_matches(name, names, n=1)
+    return close[0] if close else None
+
+
+def did_you_mean(name: str, valid: Iterable[str]) -> str:
+    """``"; did you mean 'x'?"`` for :func:`closest_name`, or ``""`` when nothing is close."""
+    close = closest_name(name, valid)
+    return f"; did you mean {close!r}?" if close is not None else ""
+
+
 def unknown_name_message(kind: str, name: str, valid: list[str]) -> str:
     """Message for an unknown name, with the closest valid one suggested."""
-    close = difflib.get_close_matches(name, valid, n=1)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
-    return f"unknown {kind} {name!r}{hint} (valid: {', '.join(valid)})"
+    return f"unknown {kind} {name!r}{did_you_mean(name, valid)} (valid: {', '.join(valid)})"
 
 
 class OptionError(RedresError, ValueError):

@@ -27,6 +27,7 @@ from redres.scenario import (
     SolverSpec,
     ToleranceSpec,
 )
+from redres.scene_check import check_obstacles_against_scene
 from redres.schema import Table, check_number, read_poses
 
 _TOP_KEYS = ("name", "seed", "robot", "path", "tolerance", "obstacles", "clearance", "solver")
@@ -77,6 +78,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
     targets = _path(root.table("path"), base_dir or Path.cwd())
     tolerance = _tolerance(root.table("tolerance"))
     obstacles = _obstacles(root)
+    check_obstacles_against_scene(root.source, robot.base, targets, obstacles)
     clearance = _clearance(root.table("clearance", None) if root.has("clearance") else None, robot)
     _check_lengths_against_reach(root, robot, tolerance, clearance)
     solver = _solver(root.table("solver", {}), robot)

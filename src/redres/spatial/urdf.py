@@ -13,7 +13,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from redres.errors import MissingExtraError, RedresError
+from redres.errors import MissingExtraError, RedresError, did_you_mean
 from redres.spatial.chain import JointType, SerialChain
 
 
@@ -63,7 +63,8 @@ def chain_from_model(model: Any, base_link: str, tip_link: str) -> SerialChain:
     links = {link.name for link in model.robot.links}
     for name in (base_link, tip_link):
         if name not in links:
-            raise UrdfError(f"no link {name!r} (links: {', '.join(sorted(links))})")
+            hint = did_you_mean(name, sorted(links))
+            raise UrdfError(f"no link {name!r}{hint} (links: {', '.join(sorted(links))})")
     by_child = {j.child: j for j in joints}
     path = []
     link = tip_link
