@@ -66,11 +66,12 @@ def test_line_path(tmp_path: Path) -> None:
     path_section = base[base.index("[path]") : base.index("[tolerance]")]
     text = base.replace(
         path_section,
-        '[path]\nkind = "line"\nstart = [0.23, 0.0, 15.7]\nend = [0.21, 0.02, 15.9]\nsteps = 4\n\n',
+        # Outward from the obstacle's circle: a line wholly inside it is refused (scene_check).
+        '[path]\nkind = "line"\nstart = [0.23, 0.0, 15.7]\nend = [0.24, 0.02, 15.9]\nsteps = 4\n\n',
     )
     s = parse_scenario(text)
     assert s.n_poses == 4
-    np.testing.assert_allclose(s.targets[-1], [0.21, 0.02, 15.9])
+    np.testing.assert_allclose(s.targets[-1], [0.24, 0.02, 15.9])
 
 
 @pytest.mark.parametrize(
