@@ -39,6 +39,9 @@ class StepRecord:
         iterations: solver iterations spent on this pose.
         wall_time_s: wall time spent on this pose [s].
         message: why the pose was or was not met.
+        clearance_pair: the pair of ``min_clearance_m`` (planar: ``control point 2 (link 3 at
+            0.5) and obstacles[0]``); empty without obstacles or when the problem does not
+            name its pairs.
     """
 
     pose: int
@@ -51,6 +54,7 @@ class StepRecord:
     iterations: int
     wall_time_s: float
     message: str = ""
+    clearance_pair: str = ""
 
 
 @dataclass(frozen=True)

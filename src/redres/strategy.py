@@ -14,6 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
+from redres.clearance_report import binding_pair
 from redres.problem import Problem, StepProblem
 from redres.result import Result, Status, StepRecord, all_met_message
 from redres.robots.base import FloatArray
@@ -119,9 +120,11 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     q = np.asarray(outcome.q, dtype=float)
     errors, clearance, met = step.check(q)
     min_clearance = float(np.min(clearance)) if clearance.size else float("inf")
+    pair = binding_pair(step.problem, clearance)
     message = outcome.message
     if not met:
-        message = why_unmet(step, q, errors, min_clearance) + (f" ({message})" if message else "")
+        reason = why_unmet(step, q, errors, min_clearance, pair)
+        message = reason + (f" ({message})" if message else "")
     return StepRecord(
         pose=step.index,
         met=met,
@@ -133,6 +136,7 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
         iterations=outcome.iterations,
         wall_time_s=wall_time_s,
         message=message,
+        clearance_pair=pair,
     )
 
 
@@ -163,8 +167,11 @@ def _bounds_reason(step: StepProblem, q: FloatArray) -> str:
     return "outside the per-step box"
 
 
-def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearance: float) -> str:
-    """Plain-language reason a configuration misses its pose (``errors`` from ``task_errors``)."""
+def why_unmet(
+    step: StepProblem, q: FloatArray, errors: FloatArray, min_clearance: float, pair: str = ""
+) -> str:
+    """Plain-language reason a configuration misses its pose (``errors`` from ``task_errors``;
+    ``pair``: what ``min_clearance`` is measured between, named in the reason)."""
     problem = step.problem
     position_tolerance, orientation_tolerance = problem.task_tolerances
     target = describe_target(step.target)
@@ -183,7 +190,10 @@ def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearanc
             f"{np.degrees(orientation_tolerance):g} deg"
         )
     if min_clearance < problem.min_distance:
-        reasons.append(f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m")
+        between = f" between {pair}" if pair else ""
+        reasons.append(
+            f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m{between}"
+        )
     if not step.in_bounds(q):
         reasons.append(_bounds_reason(step, q))
     return f"target {target} not met: " + ("; ".join(reasons) or "constraints violated")

@@ -71,7 +71,6 @@ def register(sub: Any) -> None:
 def print_run(run: Run, out_dir: Path) -> None:
     """The short summary printed after a run."""
     s = run.summary
-    clearance = s["min_clearance_m"]
     verdict = "yes" if s["verified"] else "NO: " + "; ".join(s["verification_failures"][:3])
     met = sum(record.met for record in run.result.steps)
     if not run.result.success and s["verified"]:
@@ -86,12 +85,35 @@ def print_run(run: Run, out_dir: Path) -> None:
         f"sum||dq|| = {s['total_displacement_l2']:.4f} rad",
         f"  max pose error   {s['max_position_error_m'] * 1e3:.4f} mm, "
         f"{s['max_orientation_error_deg']:.4f} deg",
-        "  min clearance    " + ("n/a" if clearance is None else f"{clearance * 1e3:.3f} mm"),
+        *clearance_lines(s),
         f"  evaluations      {s['function_evaluations']}   wall time {s['wall_time_s']:.2f} s",
         "  verified         " + verdict,
         f"  written to       {out_dir}",
     ]
     print("\n".join(lines))
+
+
+def clearance_lines(s: dict[str, Any]) -> list[str]:
+    """``min clearance`` with what was constrained and where it binds, and for a planar arm
+    the whole links' minimum beside it (constrained or not: link 4 may pass closer than the
+    control points that keep d0)."""
+    clearance = s["min_clearance_m"]
+    if clearance is None:
+        return ["  min clearance    n/a"]
+    line = f"  min clearance    {clearance * 1e3:.3f} mm"
+    at = s.get("min_clearance_at")
+    if "clearance_constrained" in s:
+        where = f": pose {at['pose']}, {at['part']}, {at['obstacle']}" if at else ""
+        line += f" ({s['clearance_constrained']}{where})"
+    lines = [line]
+    whole, whole_at = s.get("min_link_clearance_m"), s.get("min_link_clearance_at")
+    if whole is not None and whole_at is not None:
+        constrained = "constrained" if whole_at.get("constrained") else "not constrained"
+        lines.append(
+            f"  whole links      {whole * 1e3:.3f} mm ({constrained}: pose {whole_at['pose']}, "
+            f"{whole_at['part']}, {whole_at['obstacle']})"
+        )
+    return lines
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -117,6 +139,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             on_progress=bar.on_result,
         )
     print_run(run, out_dir)
+    from redres.cli.hints import next_steps
+
+    for line in next_steps(run.summary, args.scenario, args.keep_going):
+        print(line)
     if args.plot and run.result.status is not Status.INTERRUPTED:
         from redres.cli.plot import write_run_plots
 

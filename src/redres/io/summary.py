@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from redres.clearance_report import clearance_summary
 from redres.io.json_text import json_text
 from redres.result import Result
 from redres.scenario import Scenario
@@ -34,6 +35,8 @@ def summary_dict(
         "max_position_error_m": verification.max_position_error_m,
         "max_orientation_error_deg": math.degrees(verification.max_orientation_error_rad),
         "min_clearance_m": _finite_or_none(verification.min_clearance_m),
+        # planar: what kept d0, where the minimum is, and the whole links' own minimum
+        **clearance_summary(scenario, result.trajectory),
         "max_step_box_ratio": verification.max_step_ratio,
         "function_evaluations": result.function_evaluations,
         "wall_time_s": result.wall_time_s,

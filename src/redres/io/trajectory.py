@@ -52,8 +52,8 @@ def read_trajectory(path: str | os.PathLike[str]) -> np.ndarray:
 def steps_csv(steps: tuple[StepRecord, ...]) -> str:
     """CSV text of the per-pose records."""
     header = (
-        "pose,met,position_error_m,orientation_error_deg,min_clearance_m,step_l1_rad,"
-        "evaluations,iterations,wall_time_s,message"
+        "pose,met,position_error_m,orientation_error_deg,min_clearance_m,clearance_pair,"
+        "step_l1_rad,evaluations,iterations,wall_time_s,message"
     )
     lines = [header]
     for r in steps:
@@ -61,7 +61,8 @@ def steps_csv(steps: tuple[StepRecord, ...]) -> str:
         message = r.message.replace('"', "'")
         lines.append(
             f"{r.pose},{int(r.met)},{r.position_error_m!r},"
-            f"{math.degrees(r.orientation_error_rad)!r},{clearance},{r.step_l1!r},"
+            f"{math.degrees(r.orientation_error_rad)!r},{clearance},"
+            f'"{r.clearance_pair}",{r.step_l1!r},'
             f'{r.evaluations},{r.iterations},{r.wall_time_s:.6f},"{message}"'
         )
     return "\n".join(lines) + "\n"

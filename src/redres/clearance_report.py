@@ -1,0 +1,217 @@
+r"""What a planar run's clearance means: which pair binds, and the whole links' clearance.
+
+A planar scenario constrains its *control points* (and the links listed in
+``clearance.links``) to keep d0 from every obstacle; the rest of each link is free to come
+closer. A run reported ``min clearance 15.000 mm`` while link 4 came within 11.8 mm of the
+obstacle. So the summary gives both figures, each with the pose and the pair where it
+occurs, and says what was constrained:
+
+* the constrained minimum :math:`\min_i \min_{p, o} (\|p_i - c_o\| - r_o)` over the control
+  points p (and the constrained links' closest points), the figure d0 is checked against;
+* the whole-link minimum :math:`\min_i \min_{L, o} d(\overline{J_{L-1} J_L}, c_o) - r_o` over
+  every link segment of the arm, constrained or not.
+
+Computed from the trajectory and the scenario alone, with kinematics written out here
+(cumulative joint angles), like the verifier: nothing comes from a solver.
+
+:func:`clearance_pair_names` names the entries of a planar
+:meth:`~redres.problem.Problem.clearances` vector, so an unmet pose can say which pair binds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from redres.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Closest:
+    """The smallest clearance of a set of pairs over the poses, and where it occurs.
+
+    Attributes:
+        clearance_m: the clearance [m] (negative inside the obstacle).
+        pose: the pose (1..N).
+        part: what on the arm: ``control point 2 (link 3 at 0.5)`` or ``link 4``.
+        obstacle: the obstacle's key in the scenario file, ``obstacles[0]``.
+    """
+
+    clearance_m: float
+    pose: int
+    part: str
+    obstacle: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"pose": self.pose, "part": self.part, "obstacle": self.obstacle}
+
+    @property
+    def where(self) -> str:
+        """``pose 34, link 4 and obstacles[0]``."""
+        return f"pose {self.pose}, {self.part} and {self.obstacle}"
+
+
+def obstacle_label(index: int) -> str:
+    """An obstacle as the scenario file names it: ``obstacles[0]``."""
+    return f"obstacles[{index}]"
+
+
+def control_point_label(index: int, link: int, fraction: float) -> str:
+    """``control point 2 (link 3 at 0.5)``: 1-based, as the file's rows read."""
+    return f"control point {index + 1} (link {link} at {fraction:g})"
+
+
+def constrained_label(scenario: Scenario) -> str:
+    """What keeps d0: ``control points``, ``links 2, 3``, both, or ``nothing``."""
+    parts = []
+    if scenario.clearance.control_points:
+        parts.append("control points")
+    links = scenario.clearance.links
+    if links:
+        n = scenario.robot.n_joints
+        parts.append(
+            "whole links" if set(links) == set(range(1, n + 1)) else
+            ("link " if len(links) == 1 else "links ") + ", ".join(str(k) for k in links)
+        )  # fmt: skip
+    return " and ".join(parts) or "nothing"
+
+
+def _joints(scenario: Scenario, trajectory: np.ndarray) -> np.ndarray:
+    """Joint positions ``(k, n + 1, 2)`` [m] of rows ``(k, n)``: base, then each link's end."""
+    lengths = np.asarray(scenario.robot.link_lengths, dtype=float)
+    angles = np.cumsum(trajectory, axis=1)  # absolute angle of each link
+    steps = np.stack([lengths * np.cos(angles), lengths * np.sin(angles)], axis=-1)
+    base = np.asarray(scenario.robot.base, dtype=float)
+    start = np.broadcast_to(base, (trajectory.shape[0], 1, 2))
+    return np.concatenate([start, base + np.cumsum(steps, axis=1)], axis=1)
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance from ``c`` ``(2,)`` to segments ``[a, b]`` ``(..., 2)`` [m]."""
+    ab = b - a
+    length2 = np.sum(ab * ab, axis=-1)
+    t = np.clip(np.sum((c - a) * ab, axis=-1) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
+    return np.hypot(*np.moveaxis(a + t[..., None] * ab - c, -1, 0))
+
+
+def _closest(values: np.ndarray, parts: list[str]) -> Closest | None:
+    """The smallest of ``values`` ``(poses, parts, obstacles)``."""
+    if values.size == 0:
+        return None
+    i, p, o = np.unravel_index(int(np.argmin(values)), values.shape)
+    return Closest(float(values[i, p, o]), int(i) + 1, parts[p], obstacle_label(int(o)))
+
+
+def clearance_figures(
+    scenario: Scenario, trajectory: np.ndarray
+) -> tuple[Closest | None, Closest | None]:
+    """The constrained minimum and the whole-link minimum over poses 1.. of ``trajectory``.
+
+    Either is ``None`` when there is nothing to measure (no obstacle, no pose, nothing
+    constrained); rows with non-finite joints are skipped.
+    """
+    traj = np.asarray(trajectory, dtype=float)
+    n = scenario.robot.n_joints
+    if not scenario.obstacles or traj.ndim != 2 or traj.shape[0] < 2 or traj.shape[1] != n:
+        return None, None
+    rows = traj[1:]
+    finite = np.all(np.isfinite(rows), axis=1)
+    poses = np.flatnonzero(finite)
+    if poses.size == 0:
+        return None, None
+    joints = _joints(scenario, rows[poses])
+    starts, ends = joints[:, :-1], joints[:, 1:]
+    links = np.stack(
+        [
+            _segment_distance(starts, ends, np.asarray(o.center)) - o.radius
+            for o in scenario.obstacles
+        ],
+        axis=-1,
+    )  # (poses, n links, obstacles)
+    constrained_parts: list[str] = []
+    constrained = []
+    for k, (link, fraction) in enumerate(scenario.clearance.control_points):
+        point = starts[:, link - 1] + fraction * (ends[:, link - 1] - starts[:, link - 1])
+        constrained.append(
+            [np.hypot(*(point - np.asarray(o.center)).T) - o.radius for o in scenario.obstacles]
+        )
+        constrained_parts.append(control_point_label(k, link, fraction))
+    for link in scenario.clearance.links:
+        constrained.append(list(links[:, link - 1].T))
+        constrained_parts.append(f"link {link}")
+    whole = _renumber(_closest(links, [f"link {k}" for k in range(1, n + 1)]), poses)
+    if not constrained:
+        return None, whole
+    values = np.transpose(np.asarray(constrained), (2, 0, 1))  # (poses, parts, obstacles)
+    return _renumber(_closest(values, constrained_parts), poses), whole
+
+
+def _renumber(closest: Closest | None, poses: np.ndarray) -> Closest | None:
+    """``closest`` with its pose counted among all poses, not only the finite ones."""
+    if closest is None:
+        return None
+    return Closest(
+        closest.clearance_m, int(poses[closest.pose - 1]) + 1, closest.part, closest.obstacle
+    )
+
+
+def clearance_summary(scenario: Scenario, trajectory: np.ndarray) -> dict[str, Any]:
+    """The ``summary.json`` keys of a planar run's clearance (none for a spatial arm).
+
+    ``clearance_constrained`` says what kept d0; ``min_clearance_at`` where the constrained
+    minimum (``min_clearance_m``) occurs; ``min_link_clearance_m`` and
+    ``min_link_clearance_at`` the whole links' minimum, constrained or not (its
+    ``constrained``: whether that link is one of ``clearance.links``).
+    """
+    from redres.spatial.scenario import SpatialScenario
+
+    if isinstance(scenario, SpatialScenario) or not scenario.obstacles:
+        return {}
+    constrained, whole = clearance_figures(scenario, trajectory)
+    constrained_links = {f"link {k}" for k in scenario.clearance.links}
+    return {
+        "clearance_constrained": constrained_label(scenario),
+        "min_clearance_at": None if constrained is None else constrained.as_dict(),
+        "min_link_clearance_m": None if whole is None else whole.clearance_m,
+        "min_link_clearance_at": None
+        if whole is None
+        else whole.as_dict() | {"constrained": whole.part in constrained_links},
+    }
+
+
+def clearance_pair_names(problem: Any) -> list[str]:
+    """A name per entry of ``problem.clearances(q)``: ``control point 1 (link 2 at 0.5) and
+    obstacles[0]``, ... (empty when the problem does not say).
+
+    A planar :class:`~redres.problem.Problem` lists control points by obstacle, then links
+    by obstacle. Another kind of problem names its own pairs with a
+    ``clearance_pair_names()`` method.
+    """
+    own = getattr(problem, "clearance_pair_names", None)
+    if callable(own):
+        return list(own())
+    targets = getattr(problem, "targets", None)
+    if targets is None or np.shape(targets)[-1] != 3:  # planar targets are (x, y, phi)
+        return []
+    obstacles = [obstacle_label(j) for j in range(np.size(problem.obstacle_radii))]
+    names: list[str] = []
+    for k, (link, fraction) in enumerate(np.asarray(problem.control_points).reshape(-1, 2)):
+        part = control_point_label(k, int(link), float(fraction))
+        names.extend(f"{part} and {o}" for o in obstacles)
+    for link in problem.clearance_links:
+        names.extend(f"link {link} and {o}" for o in obstacles)
+    return names
+
+
+def binding_pair(problem: Any, clearances: np.ndarray) -> str:
+    """The name of the pair with the smallest of ``clearances`` (one configuration's), or
+    ``""`` when the problem does not name its pairs."""
+    values = np.asarray(clearances, dtype=float).reshape(-1)
+    if values.size == 0:
+        return ""
+    names = clearance_pair_names(problem)
+    if len(names) != values.size:
+        return ""
+    return names[int(np.argmin(values))]
