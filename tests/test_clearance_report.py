@@ -9,11 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from redres.clearance_report import clearance_figures, clearance_summary
+from redres.clearance_report import clearance_figures, clearance_summary, obstacle_label
 from redres.cli import main
 from redres.runner import run_scenario
 from redres.scenario_file import parse_scenario
 from tests.helpers import paper_text
+
+OBSTACLE = obstacle_label(0, parse_scenario(paper_text(1), source="<x>").obstacles[0])
+"""How messages name paper-circle's obstacle (its name where obstacles have one)."""
 
 
 def dense_link_clearance(scenario, trajectory: np.ndarray, samples: int = 4001) -> float:
@@ -51,7 +54,8 @@ def test_the_constrained_minimum_is_the_verifiers_and_the_links_match_dense_samp
     )
     # Control points lie on links: the whole links can only come closer.
     assert whole.clearance_m <= constrained.clearance_m
-    assert constrained.part.startswith("control point") and constrained.obstacle == "obstacles[0]"
+    assert constrained.part.startswith("control point")
+    assert constrained.obstacle == OBSTACLE
 
 
 def test_summary_json_labels_what_was_constrained(short_run, tmp_path: Path) -> None:
@@ -61,7 +65,7 @@ def test_summary_json_labels_what_was_constrained(short_run, tmp_path: Path) -> 
     assert summary["min_link_clearance_m"] <= summary["min_clearance_m"]
     at = summary["min_link_clearance_at"]
     assert at["part"].startswith("link ") and at["constrained"] is False
-    assert 1 <= at["pose"] <= 12 and at["obstacle"] == "obstacles[0]"
+    assert 1 <= at["pose"] <= 12 and at["obstacle"] == OBSTACLE
     json.dumps(summary)  # strict JSON
 
 
@@ -84,7 +88,7 @@ def test_the_terminal_shows_both_figures(tmp_path: Path, capsys) -> None:
     assert main(args) == 0
     out = capsys.readouterr().out
     clear = next(line for line in out.splitlines() if "min clearance" in line)
-    assert "(control points: pose " in clear and "obstacles[0]" in clear
+    assert "(control points: pose " in clear and OBSTACLE in clear
     whole = next(line for line in out.splitlines() if "whole links" in line)
     assert "not constrained: pose " in whole and ", link " in whole
 
@@ -98,12 +102,12 @@ def test_an_unmet_pose_names_its_pair_and_a_next_step(tmp_path: Path, capsys) ->
     out_dir = tmp_path / "r"
     assert main(["run", str(path), "--method", "gradient_projection", "--out", str(out_dir)]) == 1
     out = capsys.readouterr().out
-    assert "< d0 0.05 m between control point" in out and "and obstacles[0]" in out
+    assert "< d0 0.05 m between control point" in out and f"and {OBSTACLE}" in out
     assert "  next             a smaller clearance.min_distance" in out
     assert "--keep-going to see every pose that fails" in out
     with (out_dir / "steps.csv").open(encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     assert rows[0]["clearance_pair"].startswith("control point ")
-    assert rows[0]["clearance_pair"].endswith(" and obstacles[0]")
+    assert rows[0]["clearance_pair"].endswith(f" and {OBSTACLE}")
     summary = json.loads((out_dir / "summary.json").read_text(encoding="utf-8"))
     assert "between control point" in summary["message"]

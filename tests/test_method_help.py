@@ -14,21 +14,24 @@ def test_methods_say_which_arms_they_take(capsys: pytest.CaptureFixture[str]) ->
     assert main(["methods"]) == 0
     lines = capsys.readouterr().out.splitlines()
     first = {line.split(" ", 1)[0]: line for line in lines if not line.startswith(" ")}
-    assert first["self_motion"].startswith("self_motion (planar arms only):")
+    # The closed form is a planar arm's; the sampled DP is for URDF arms; GPS takes both.
     assert first["reduced_pattern_search"].startswith("reduced_pattern_search (planar arms only)")
-    assert first["pattern_search"].startswith("pattern_search (planar and spatial arms)")
+    assert first["pattern_search"].startswith("pattern_search (planar and spatial (URDF) arms)")
     assert first["sampled_dynamic_programming"].startswith(
         "sampled_dynamic_programming (spatial (URDF) arms only)"
     )
 
 
-def test_the_planar_only_label_matches_what_a_spatial_run_refuses() -> None:
-    from redres.cli.catalog import robot_kinds
+def test_the_labels_follow_what_each_method_takes() -> None:
+    from redres.cli.catalog import method_kinds, robot_kinds
     from redres.methods import method_names
-    from redres.spatial.scenario_file import SPATIAL_METHODS
 
     for name in method_names():
-        assert ("spatial" in robot_kinds(name)) == (name in SPATIAL_METHODS), name
+        kinds = method_kinds(name)
+        label = robot_kinds(name)
+        assert ("planar" in label) == ("planar" in kinds), name
+        assert ("spatial" in label) == bool(kinds - {"planar"}), name
+        assert label.endswith("only") == (len(kinds) == 1), name
 
 
 def test_method_options_say_run_set_works_and_name_no_python_type(

@@ -11,8 +11,9 @@ occurs, and says what was constrained:
 * the whole-link minimum :math:`\min_i \min_{L, o} d(\overline{J_{L-1} J_L}, c_o) - r_o` over
   every link segment of the arm, constrained or not.
 
-Computed from the trajectory and the scenario alone, with kinematics written out here
-(cumulative joint angles), like the verifier: nothing comes from a solver.
+Computed from the trajectory and the scenario alone, with kinematics and disc distances
+written out here (cumulative joint angles), like the verifier: nothing comes from a solver. An
+obstacle of another shape (no ``center`` and ``radius``) is asked for its own clearance.
 
 :func:`clearance_pair_names` names the entries of a planar
 :meth:`~redres.problem.Problem.clearances` vector, so an unmet pose can say which pair binds.
@@ -36,7 +37,7 @@ class Closest:
         clearance_m: the clearance [m] (negative inside the obstacle).
         pose: the pose (1..N).
         part: what on the arm: ``control point 2 (link 3 at 0.5)`` or ``link 4``.
-        obstacle: the obstacle's key in the scenario file, ``obstacles[0]``.
+        obstacle: the obstacle's name, or its key in the scenario file, ``obstacles[0]``.
     """
 
     clearance_m: float
@@ -53,9 +54,11 @@ class Closest:
         return f"pose {self.pose}, {self.part} and {self.obstacle}"
 
 
-def obstacle_label(index: int) -> str:
-    """An obstacle as the scenario file names it: ``obstacles[0]``."""
-    return f"obstacles[{index}]"
+def obstacle_label(index: int, obstacle: Any = None) -> str:
+    """An obstacle as messages name it: its own ``name`` when it has one, else its key in the
+    scenario file, ``obstacles[0]``."""
+    name = getattr(obstacle, "name", "")
+    return name if isinstance(name, str) and name else f"obstacles[{index}]"
 
 
 def control_point_label(index: int, link: int, fraction: float) -> str:
@@ -96,12 +99,29 @@ def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray
     return np.hypot(*np.moveaxis(a + t[..., None] * ab - c, -1, 0))
 
 
-def _closest(values: np.ndarray, parts: list[str]) -> Closest | None:
+def _closest(values: np.ndarray, parts: list[str], obstacles: list[str]) -> Closest | None:
     """The smallest of ``values`` ``(poses, parts, obstacles)``."""
     if values.size == 0:
         return None
     i, p, o = np.unravel_index(int(np.argmin(values)), values.shape)
-    return Closest(float(values[i, p, o]), int(i) + 1, parts[p], obstacle_label(int(o)))
+    return Closest(float(values[i, p, o]), int(i) + 1, parts[p], obstacles[o])
+
+
+def _point_clearance(points: np.ndarray, obstacle: Any) -> np.ndarray:
+    """Clearance [m] of points ``(..., 2)`` from a disc, written out here; another shape
+    (no ``center`` and ``radius``) answers with its own ``point_clearance``."""
+    if hasattr(obstacle, "center") and hasattr(obstacle, "radius"):
+        c = np.asarray(obstacle.center, dtype=float)
+        return np.hypot(points[..., 0] - c[0], points[..., 1] - c[1]) - float(obstacle.radius)
+    return np.asarray(obstacle.point_clearance(points), dtype=float)
+
+
+def _segment_clearance(a: np.ndarray, b: np.ndarray, obstacle: Any) -> np.ndarray:
+    """Clearance [m] of segments ``[a, b]`` from a disc (or another shape's own)."""
+    if hasattr(obstacle, "center") and hasattr(obstacle, "radius"):
+        c = np.asarray(obstacle.center, dtype=float)
+        return _segment_distance(a, b, c) - float(obstacle.radius)
+    return np.asarray(obstacle.segment_clearance(a, b), dtype=float)
 
 
 def clearance_figures(
@@ -123,29 +143,24 @@ def clearance_figures(
         return None, None
     joints = _joints(scenario, rows[poses])
     starts, ends = joints[:, :-1], joints[:, 1:]
+    obstacles = [obstacle_label(k, o) for k, o in enumerate(scenario.obstacles)]
     links = np.stack(
-        [
-            _segment_distance(starts, ends, np.asarray(o.center)) - o.radius
-            for o in scenario.obstacles
-        ],
-        axis=-1,
+        [_segment_clearance(starts, ends, o) for o in scenario.obstacles], axis=-1
     )  # (poses, n links, obstacles)
     constrained_parts: list[str] = []
     constrained = []
     for k, (link, fraction) in enumerate(scenario.clearance.control_points):
         point = starts[:, link - 1] + fraction * (ends[:, link - 1] - starts[:, link - 1])
-        constrained.append(
-            [np.hypot(*(point - np.asarray(o.center)).T) - o.radius for o in scenario.obstacles]
-        )
+        constrained.append([_point_clearance(point, o) for o in scenario.obstacles])
         constrained_parts.append(control_point_label(k, link, fraction))
     for link in scenario.clearance.links:
         constrained.append(list(links[:, link - 1].T))
         constrained_parts.append(f"link {link}")
-    whole = _renumber(_closest(links, [f"link {k}" for k in range(1, n + 1)]), poses)
+    whole = _renumber(_closest(links, [f"link {k}" for k in range(1, n + 1)], obstacles), poses)
     if not constrained:
         return None, whole
     values = np.transpose(np.asarray(constrained), (2, 0, 1))  # (poses, parts, obstacles)
-    return _renumber(_closest(values, constrained_parts), poses), whole
+    return _renumber(_closest(values, constrained_parts, obstacles), poses), whole
 
 
 def _renumber(closest: Closest | None, poses: np.ndarray) -> Closest | None:
@@ -165,10 +180,8 @@ def clearance_summary(scenario: Scenario, trajectory: np.ndarray) -> dict[str, A
     ``min_link_clearance_at`` the whole links' minimum, constrained or not (its
     ``constrained``: whether that link is one of ``clearance.links``).
     """
-    from redres.spatial.scenario import SpatialScenario
-
-    if isinstance(scenario, SpatialScenario) or not scenario.obstacles:
-        return {}
+    if not hasattr(scenario.robot, "link_lengths") or not scenario.obstacles:
+        return {}  # a spatial arm reports its own geometry's clearance
     constrained, whole = clearance_figures(scenario, trajectory)
     constrained_links = {f"link {k}" for k in scenario.clearance.links}
     return {
@@ -195,7 +208,11 @@ def clearance_pair_names(problem: Any) -> list[str]:
     targets = getattr(problem, "targets", None)
     if targets is None or np.shape(targets)[-1] != 3:  # planar targets are (x, y, phi)
         return []
-    obstacles = [obstacle_label(j) for j in range(np.size(problem.obstacle_radii))]
+    objects = getattr(problem, "obstacles", None)
+    if objects is not None:  # obstacles as objects, which may have names
+        obstacles = [obstacle_label(j, o) for j, o in enumerate(objects)]
+    else:
+        obstacles = [obstacle_label(j) for j in range(np.size(problem.obstacle_radii))]
     names: list[str] = []
     for k, (link, fraction) in enumerate(np.asarray(problem.control_points).reshape(-1, 2)):
         part = control_point_label(k, int(link), float(fraction))

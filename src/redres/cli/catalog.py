@@ -54,24 +54,29 @@ def extra_line(extra: Extra) -> str:
     return f"{verb} redres[{extra.name}] ({extra.package}: {extra.purpose}): {state}"
 
 
-def robot_kinds(name: str) -> str:
-    """``planar arms only``, ``spatial (URDF) arms only`` or ``planar and spatial arms``."""
+KIND_LABELS = {"planar": "planar", "urdf": "spatial (URDF)", "spatial": "spatial (URDF)"}
+SPATIAL_ONLY = ("sampled_dynamic_programming",)
+"""Methods that refuse planar arms, while the registry does not declare each method's kinds."""
+
+
+def method_kinds(name: str) -> set[str]:
+    """The robot kinds method ``name`` takes: the registry's ``Method.kinds`` where it
+    declares them, else the spatial scenario file's list of methods."""
+    declared = getattr(get_method(name), "kinds", None)
+    if declared is not None:
+        return set(declared)
     from redres.spatial.scenario_file import SPATIAL_METHODS
 
-    declared = getattr(get_method(name), "robot_kinds", None)  # the registry, once it says
-    if declared is not None:
-        kinds = set(declared)
-        planar, spatial = "planar" in kinds, bool(kinds - {"planar"})
-    else:
-        spatial = name in SPATIAL_METHODS
-        planar = name not in SPATIAL_ONLY
-    if planar and spatial:
-        return "planar and spatial arms"
-    return "planar arms only" if planar else "spatial (URDF) arms only"
+    kinds = {"urdf"} if name in SPATIAL_METHODS else set()
+    return kinds if name in SPATIAL_ONLY else kinds | {"planar"}
 
 
-SPATIAL_ONLY = ("sampled_dynamic_programming",)
-"""Methods that refuse planar arms (until the method registry declares each method's kinds)."""
+def robot_kinds(name: str) -> str:
+    """``planar arms only``, ``spatial (URDF) arms only`` or ``planar and spatial (URDF) arms``."""
+    labels = sorted({KIND_LABELS.get(kind, kind) for kind in method_kinds(name)})
+    if len(labels) == 1:
+        return f"{labels[0]} arms only"
+    return " and ".join(labels) + " arms"
 
 
 def cmd_methods(args: argparse.Namespace) -> int:
