@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from types import TracebackType
 from typing import Any, TextIO
 
@@ -62,9 +62,11 @@ class ProgressBar:
     Create it with :func:`progress_bar`. Every method is safe to call when the bar is disabled.
     """
 
-    def __init__(self, bar: Any | None) -> None:
+    def __init__(self, bar: Any | None, compiles: bool = False) -> None:
         self._bar = bar
         self._before_compile = ""
+        self._compiles = compiles
+        self._watch: ExitStack | None = None
 
     @property
     def enabled(self) -> bool:
@@ -141,6 +143,9 @@ class ProgressBar:
             self._bar = None
 
     def __enter__(self) -> ProgressBar:
+        if self._compiles:  # progress_bar(..., compiles=True): the notice while in the block
+            self._watch = ExitStack()
+            self._watch.enter_context(self.watching_compiles())
         return self
 
     def __exit__(
@@ -149,6 +154,9 @@ class ProgressBar:
         exc: BaseException | None,
         traceback: TracebackType | None,
     ) -> None:
+        if self._watch is not None:
+            self._watch.close()
+            self._watch = None
         self.close()
 
 
@@ -159,6 +167,7 @@ def progress_bar(
     unit: str = "pose",
     enabled: bool | None = None,
     stream: TextIO | None = None,
+    compiles: bool = False,
 ) -> ProgressBar:
     """A progress bar over ``total`` units on ``stream`` (default ``sys.stderr``).
 
@@ -168,6 +177,8 @@ def progress_bar(
         unit: name of one unit.
         enabled: force the bar on or off; ``None`` draws it only if ``stream`` is a terminal.
         stream: where to draw; default ``sys.stderr``.
+        compiles: inside ``with bar:``, watch numba's compiles
+            (:meth:`ProgressBar.watching_compiles`): the work may compile kernels.
 
     Returns:
         A :class:`ProgressBar`; a no-op one when disabled or when tqdm is not installed.
@@ -191,7 +202,7 @@ def progress_bar(
         mininterval=0.2,
         bar_format=BAR_FORMAT,
     )
-    return ProgressBar(bar)
+    return ProgressBar(bar, compiles)
 
 
 def _numba_installed() -> bool:

@@ -90,8 +90,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         get_method(name)
     out_dir = prepare_out_dir(args.out or default_out_dir(scenario, "compare"))
     # One step per method, drawn only on a terminal: logs and pipes stay quiet.
-    bar = progress_bar(len(names), "compare", unit="method")
-    with bar, bar.watching_compiles(any(uses_numba(name) for name in names)):
+    compiles = any(uses_numba(name) for name in names)
+    with progress_bar(len(names), "compare", unit="method", compiles=compiles) as bar:
         started = 0
 
         def progress(name: str) -> None:

@@ -126,10 +126,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     options = option_overrides(scenario, method, args.assignments)
     note_dropped_options(scenario, method)  # --set goes over the file's options only for its method
     note_no_step_box(scenario, method)
-    bar = progress_bar(scenario.n_poses, f"{scenario.name} {method}")
+    bar = progress_bar(scenario.n_poses, f"{scenario.name} {method}", compiles=uses_numba(method))
     out = args.out or default_out_dir(scenario, method)
-    compiles = bar.watching_compiles(uses_numba(method))
-    with output_folder(out) as out_dir, sigterm_as_interrupt(), bar, compiles:
+    with output_folder(out) as out_dir, sigterm_as_interrupt(), bar:
         run = run_scenario(
             scenario,
             method,
@@ -139,14 +138,14 @@ def cmd_run(args: argparse.Namespace) -> int:
             on_progress=bar.on_result,
         )
     print_run(run, out_dir)
-    from redres.cli.hints import next_steps
-
-    for line in next_steps(run.summary, args.scenario, args.keep_going):
-        print(line)
     if args.plot and run.result.status is not Status.INTERRUPTED:
         from redres.cli.plot import write_run_plots
 
         write_run_plots(out_dir, gif=not args.no_gif)
+    from redres.cli.hints import next_steps
+
+    for line in next_steps(run.summary, args.scenario, args.keep_going):
+        print(line)
     return exit_code(run)
 
 

@@ -151,9 +151,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     note_dropped_options(scenario, method)
     note_no_step_box(scenario, method)
     out = args.out or default_out_dir(scenario, f"sweep-{method}")
-    bar = progress_bar(len(points), "sweep", unit="run")
-    compiles = bar.watching_compiles(workers == 1 and uses_numba(method))  # this process only
-    with output_folder(out) as out_dir, bar, compiles:
+    compiles = workers == 1 and uses_numba(method)  # compiles in this process only
+    bar = progress_bar(len(points), "sweep", unit="run", compiles=compiles)
+    with output_folder(out) as out_dir, bar:
 
         def progress(point: SweepPoint, row: CompareRow) -> None:
             bar.describe(point.label)
