@@ -65,7 +65,8 @@ class ProgressBar:
     def __init__(self, bar: Any | None, compiles: bool = False) -> None:
         self._bar = bar
         self._before_compile = ""
-        self._compiles = compiles
+        self.compiles = compiles
+        """Watch numba's compiles inside ``with bar:`` (:meth:`watching_compiles`)."""
         self._watch: ExitStack | None = None
 
     @property
@@ -143,7 +144,7 @@ class ProgressBar:
             self._bar = None
 
     def __enter__(self) -> ProgressBar:
-        if self._compiles:  # progress_bar(..., compiles=True): the notice while in the block
+        if self.compiles:  # progress_bar(..., compiles=True): the notice while in the block
             self._watch = ExitStack()
             self._watch.enter_context(self.watching_compiles())
         return self

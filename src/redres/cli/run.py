@@ -126,8 +126,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     options = option_overrides(scenario, method, args.assignments)
     note_dropped_options(scenario, method)  # --set goes over the file's options only for its method
     note_no_step_box(scenario, method)
-    bar = progress_bar(scenario.n_poses, f"{scenario.name} {method}", compiles=uses_numba(method))
+    bar = progress_bar(scenario.n_poses, f"{scenario.name} {method}")
     out = args.out or default_out_dir(scenario, method)
+    bar.compiles = uses_numba(method)  # say so while the method's kernels compile
     with output_folder(out) as out_dir, sigterm_as_interrupt(), bar:
         run = run_scenario(
             scenario,
