@@ -83,10 +83,11 @@ def constrained_label(scenario: Scenario) -> str:
 
 def _joints(scenario: Scenario, trajectory: np.ndarray) -> np.ndarray:
     """Joint positions ``(k, n + 1, 2)`` [m] of rows ``(k, n)``: base, then each link's end."""
-    lengths = np.asarray(scenario.robot.link_lengths, dtype=float)
+    robot: Any = scenario.robot  # a planar arm's description (link lengths, base)
+    lengths = np.asarray(robot.link_lengths, dtype=float)
     angles = np.cumsum(trajectory, axis=1)  # absolute angle of each link
     steps = np.stack([lengths * np.cos(angles), lengths * np.sin(angles)], axis=-1)
-    base = np.asarray(scenario.robot.base, dtype=float)
+    base = np.asarray(robot.base, dtype=float)
     start = np.broadcast_to(base, (trajectory.shape[0], 1, 2))
     return np.concatenate([start, base + np.cumsum(steps, axis=1)], axis=1)
 

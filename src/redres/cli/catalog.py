@@ -65,9 +65,12 @@ def method_kinds(name: str) -> set[str]:
     declared = getattr(get_method(name), "kinds", None)
     if declared is not None:
         return set(declared)
-    from redres.spatial.scenario_file import SPATIAL_METHODS
+    import importlib
 
-    kinds = {"urdf"} if name in SPATIAL_METHODS else set()
+    spatial = getattr(
+        importlib.import_module("redres.spatial.scenario_file"), "SPATIAL_METHODS", ()
+    )
+    kinds = {"urdf"} if name in spatial else set()
     return kinds if name in SPATIAL_ONLY else kinds | {"planar"}
 
 
