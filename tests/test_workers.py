@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -70,3 +71,21 @@ def test_dask_logs_are_quiet_unless_asked() -> None:
     assert logger.level == before
     with quiet_dask_logs(False):
         assert logger.level == before
+
+
+def _sleep(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+def test_stopping_early_ends_the_running_workers() -> None:
+    import multiprocessing
+
+    from redres.process_pool import map_local
+
+    jobs = map_local(_sleep, [0.0, 60.0, 60.0], 2)
+    assert next(jobs) == (0, 0.0)
+    start = time.monotonic()
+    jobs.close()  # what Ctrl-C does to the loop over the jobs
+    assert time.monotonic() - start < 10.0  # not the 60 s the running job would take
+    assert not [p for p in multiprocessing.active_children() if p.is_alive()]

@@ -49,15 +49,21 @@ def ignore_interrupts() -> None:
 
 
 def _end_workers(pool: ProcessPoolExecutor) -> None:
-    """Stop the pool now: queued jobs cancelled, running workers terminated (Ctrl-C)."""
-    pool.shutdown(wait=False, cancel_futures=True)
+    """Stop the pool now: queued jobs cancelled, running workers terminated (Ctrl-C).
+
+    Without it the interpreter's exit waits for every job already handed to a worker.
+    """
     terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
     if terminate is not None:
         terminate()
         return
-    processes: dict[Any, Any] = getattr(pool, "_processes", None) or {}
-    for process in list(processes.values()):
+    # Before shutdown(), which forgets the processes (3.11-3.13 have no public way).
+    processes: dict[Any, Any] = dict(getattr(pool, "_processes", None) or {})
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes.values():
         process.terminate()
+    for process in processes.values():
+        process.join(timeout=5.0)
 
 
 def map_local(
