@@ -356,7 +356,7 @@ def format_table(
 
     lines = lines_of(columns)
     for column in HIDE_ORDER:
-        if width is None or max(len(line) for line in lines) <= width:
+        if width is None or not cells or max(len(line) for line in lines) <= width:
             break
         hidden.append(column)
         lines = lines_of([c for c in columns if c not in hidden])
