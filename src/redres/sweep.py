@@ -159,6 +159,9 @@ def run_sweep(
     the sweep is interrupted may be completed afterwards; only ``sweep.csv`` lists finished
     points.
 
+    The local processes are spawned and import the calling script again: call this from a
+    script's ``if __name__ == "__main__":`` block when ``workers`` > 1.
+
     Raises:
         SweepInterrupted: on Ctrl-C/SIGTERM, with the points that finished.
     """
