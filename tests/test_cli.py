@@ -95,20 +95,20 @@ def _line_after(lines: list[str], prefix: str) -> str:
 def test_methods_say_which_extra_they_need_and_whether_it_is_here(capsys, monkeypatch) -> None:
     assert main(["methods"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    genetic = _line_after(lines, "genetic:")
+    genetic = _line_after(lines, "genetic (")
     assert genetic.startswith("    needs redres[ga] (pymoo")
     assert genetic.endswith(": installed") == (importlib.util.find_spec("pymoo") is not None)
-    assert _line_after(lines, "pattern_search:").startswith("    faster with redres[fast] (numba")
-    for name in ("self_motion:", "dynamic_programming:"):
+    assert _line_after(lines, "pattern_search (").startswith("    faster with redres[fast] (numba")
+    for name in ("self_motion (", "dynamic_programming ("):
         assert _line_after(lines, name).startswith("    faster with redres[fast] (numba")
-    assert _line_after(lines, "sampled_dynamic_programming:").startswith(
+    assert _line_after(lines, "sampled_dynamic_programming (").startswith(
         "    needs redres[urdf] (yourdfpy"
     )
-    assert not _line_after(lines, "slsqp:").startswith("    ")  # core dependencies only
-    assert lines[-1].startswith("spatial scenarios, any method: needs redres[urdf] (yourdfpy")
+    assert not _line_after(lines, "slsqp (").startswith("    ")  # core dependencies only
+    assert lines[-1].startswith("spatial (URDF) scenarios: needs redres[urdf] (yourdfpy")
     monkeypatch.setitem(sys.modules, "pymoo", None)  # as if the extra were not installed
     assert main(["methods"]) == 0
-    genetic = _line_after(capsys.readouterr().out.splitlines(), "genetic:")
+    genetic = _line_after(capsys.readouterr().out.splitlines(), "genetic (")
     assert genetic.endswith(": not installed: pip install 'redres[ga]'")
 
 
@@ -120,7 +120,7 @@ def test_method_extras_match_the_registry_and_pyproject() -> None:
     pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
     extras = pyproject["project"]["optional-dependencies"]
     declared = [e for name in METHODS for e in method_extras(name)]
-    declared += [e for _, kind_extras in KIND_MODULES.values() for e in kind_extras]
+    declared += [e for _, kind_extras, _ in KIND_MODULES.values() for e in kind_extras]
     assert URDF in declared
     for extra in declared:
         packages = [requirement.split(">")[0].split("=")[0] for requirement in extras[extra.name]]

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from redres.compare_table import format_table as format_table  # re-exported: the printed table
 from redres.errors import RedresError
 from redres.io.atomic import write_text_atomic
 from redres.io.json_text import json_text
@@ -279,60 +280,3 @@ def write_comparison(
     root = Path(out_dir)
     write_text_atomic(root / "compare.csv", comparison_csv(rows))
     write_text_atomic(root / "compare.json", comparison_json(scenario, rows))
-
-
-def _fmt(value: float | int | None, spec: str, scale: float | None = None) -> str:
-    if value is None:
-        return "-"
-    return format(value if scale is None else value * scale, spec)
-
-
-def format_table(
-    rows: Sequence[CompareRow], labels: Sequence[str] | None = None, label_header: str = "method"
-) -> str:
-    """The comparison as a fixed-width text table (errors and clearance in mm).
-
-    ``labels`` names the rows in the first column instead of their method (a sweep's
-    settings), under ``label_header``.
-    """
-    names = list(labels) if labels is not None else [r.method for r in rows]
-    header = (
-        label_header,
-        "ok",
-        "poses met",
-        "sum|dq| [rad]",
-        "sum||dq|| [rad]",
-        "max pos err [mm]",
-        "max rot err [deg]",
-        "min clear [mm]",
-        "evaluations",
-        "time [s]",
-        "verified",
-    )
-    table = [header]
-    for name, r in zip(names, rows, strict=True):
-        table.append(
-            (
-                name,
-                "yes" if r.success else "NO",
-                f"{r.poses_met}/{r.poses}",
-                _fmt(r.total_displacement_l1, ".4f"),
-                _fmt(r.total_displacement_l2, ".4f"),
-                _fmt(r.max_position_error_m, ".4f", 1e3),
-                _fmt(r.max_orientation_error_deg, ".4f"),
-                _fmt(r.min_clearance_m, ".3f", 1e3),
-                _fmt(r.function_evaluations, ","),
-                _fmt(r.wall_time_s, ".2f"),
-                "yes" if r.verified else "no",
-            )
-        )
-    widths = [max(len(line[i]) for line in table) for i in range(len(header))]
-    lines = [
-        "  ".join(
-            cell.ljust(w) if i == 0 else cell.rjust(w)
-            for i, (cell, w) in enumerate(zip(line, widths, strict=True))
-        )
-        for line in table
-    ]
-    failures = [f"  {name}: {r.reason}" for name, r in zip(names, rows, strict=True) if r.reason]
-    return "\n".join(lines + (["failures:", *failures] if failures else []))

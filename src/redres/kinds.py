@@ -44,6 +44,9 @@ class RobotKind:
             ``(out_dir, scenario, header)``.
         pose_ik: numeric IK of one pose from many starts ``(scenario, starts (B, n), target)
             -> (B, n)`` (start configurations, :mod:`redres.start`).
+        clearance_summary: extra ``summary.json`` entries on what the clearance means
+            ``(scenario, trajectory) -> dict`` (planar: what was constrained, the whole links'
+            own minimum; none by default).
         drawing: the module of :mod:`redres.plots` that draws it (the plots sit at the edge,
             so the kind names the module instead of importing it).
     """
@@ -56,14 +59,15 @@ class RobotKind:
     copy_files: Callable[[Path, Any, str], None]
     pose_ik: Callable[[Any, FloatArray, FloatArray], FloatArray]
     drawing: str
+    clearance_summary: Callable[[Any, FloatArray], dict[str, Any]] = lambda scenario, q: {}
 
 
-KIND_MODULES: dict[str, tuple[str, tuple[Extra, ...]]] = {
-    "planar": ("redres.planar.kind", ()),
-    "urdf": ("redres.spatial.kind", (URDF,)),
+KIND_MODULES: dict[str, tuple[str, tuple[Extra, ...], str]] = {
+    "planar": ("redres.planar.kind", (), "planar"),
+    "urdf": ("redres.spatial.kind", (URDF,), "spatial (URDF)"),
 }
-"""Each kind's module (which calls :func:`register_kind`) and the extras it cannot load
-without."""
+"""Each kind's module (which calls :func:`register_kind`), the extras it cannot load without,
+and how messages name its arms (known without loading the kind)."""
 
 KINDS: dict[str, RobotKind] = {}
 
@@ -88,12 +92,19 @@ def get_kind(name: str) -> RobotKind:
     if name not in KINDS:
         if name not in KIND_MODULES:
             raise UnknownNameError("robot kind", name, kind_names())
-        module, extras = KIND_MODULES[name]
+        module, extras, _ = KIND_MODULES[name]
         for extra in extras:
             if extra.required and not extra.installed:
                 raise MissingExtraError(extra.package, extra.name, f"{name} robots")
         importlib.import_module(module)
     return KINDS[name]
+
+
+def kind_label(name: str) -> str:
+    """How messages name an arm of kind ``name`` ("spatial (URDF)"), without loading it."""
+    if name in KINDS:
+        return KINDS[name].label
+    return KIND_MODULES[name][2] if name in KIND_MODULES else name
 
 
 def kind_of(scenario: Scenario) -> RobotKind:

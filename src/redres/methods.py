@@ -14,6 +14,7 @@ from typing import Any
 
 from redres.errors import MissingExtraError, UnknownNameError, UnsupportedRobotError
 from redres.extras import Extra
+from redres.kinds import kind_label
 from redres.options import build_options
 from redres.plan import OptionsSource, RunPlan
 from redres.problem import Problem
@@ -121,11 +122,6 @@ def check_method_kind(name: str, kind: str) -> None:
             f"method {name!r} cannot handle a {kind_label(kind)} arm; use one of: "
             + ", ".join(methods_for(kind))
         )
-
-
-def kind_label(kind: str) -> str:
-    """How messages name a robot kind."""
-    return "spatial (URDF)" if kind == "urdf" else kind
 
 
 def require_extras(name: str) -> None:

@@ -133,6 +133,20 @@ class Problem(ABC):
         shape), and the methods take their NumPy paths."""
         return None
 
+    def clearance_pair_names(self) -> list[str]:
+        """A name per entry of :meth:`clearances` (robot part and obstacle), or ``[]`` where
+        the kind does not name them."""
+        return []
+
+    def binding_pair(self, clearances: FloatArray) -> str:
+        """The name of the pair with the smallest of one configuration's ``clearances``, or
+        ``""`` when the pairs are not named."""
+        values = np.asarray(clearances, dtype=float).reshape(-1)
+        names = self.clearance_pair_names() if values.size else []
+        if len(names) != values.size or not names:
+            return ""
+        return names[int(np.argmin(values))]
+
     def self_motion(self) -> Any | None:
         """The parametrisation of the arm's self-motion, where the kind provides one
         (``None``: methods that need it refuse the problem)."""

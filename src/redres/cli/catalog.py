@@ -9,6 +9,7 @@ from typing import Any
 from redres.cli.common import EXIT_OK
 from redres.errors import MissingExtraError
 from redres.extras import URDF, Extra
+from redres.kinds import kind_label
 from redres.methods import METHODS, get_method, method_extras, method_names
 from redres.options import describe_options, toml_value
 from redres.scenario_file import builtin_names, builtin_text, load_scenario
@@ -55,24 +56,36 @@ def extra_line(extra: Extra) -> str:
     return f"{verb} redres[{extra.name}] ({extra.package}: {extra.purpose}): {state}"
 
 
+def robot_kinds(name: str) -> str:
+    """``planar arms only``, ``spatial (URDF) arms only`` or ``planar and spatial (URDF) arms``
+    (the kinds the method declares where it registers)."""
+    labels = sorted(kind_label(kind) for kind in get_method(name).kinds)
+    if len(labels) == 1:
+        return f"{labels[0]} arms only"
+    return " and ".join(labels) + " arms"
+
+
 def cmd_methods(args: argparse.Namespace) -> int:
     if args.name is not None:
         return print_method_options(args.name)
     for name in method_names():
-        print(f"{name}: {METHODS[name].summary}")
+        print(f"{name} ({robot_kinds(name)}): {METHODS[name].summary}")
         for extra in method_extras(name):
             print(f"    {extra_line(extra)}")
-    print(f"spatial scenarios, any method: {extra_line(URDF)}")
+    print(f"spatial (URDF) scenarios: {extra_line(URDF)}")
     return EXIT_OK
 
 
 def print_method_options(name: str) -> int:
     """One method: its summary, extras, and every option with its default and description."""
     method = get_method(name)
-    print(f"{name}: {method.summary}")
+    print(f"{name} ({robot_kinds(name)}): {method.summary}")
     for extra in method_extras(name):
         print(f"    {extra_line(extra)}")
-    print("options ([solver.options] in a scenario file, --set in redres sweep):")
+    print(
+        "options ([solver.options] in a scenario file; --set NAME=VALUE in redres run, "
+        "--set NAME=V1,V2 in redres sweep):"
+    )
     for option in describe_options(method.options_type):
         default = "(unset)" if option.default is None else toml_value(option.default)
         print(f"  {option.name} = {default}")

@@ -9,18 +9,22 @@ written).
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
 from redres.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
+    add_wide_flag,
     default_out_dir,
     load_with_method,
     note_dropped_options,
     note_no_step_box,
     output_folder,
     sigterm_as_interrupt,
+    table_width,
+    uses_numba,
 )
 from redres.compare import CompareRow
 from redres.errors import RedresError
@@ -73,12 +77,18 @@ def register(sub: Any) -> None:
         "--workers",
         type=int,
         default=1,
-        help="run the points on this many local processes (needs redres[dist]; default 1)",
+        help="run the points on this many local processes (no extra needed; at most one per "
+        "point; default 1)",
     )
     sweep.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         help="run the points on a running dask cluster (tcp://host:8786; needs redres[dist])",
+    )
+    sweep.add_argument(
+        "--dask-logs",
+        action="store_true",
+        help="with --scheduler: show dask's own log lines (heartbeats, reconnections) on stderr",
     )
     sweep.add_argument(
         "--keep-going", action="store_true", help="carry every run past poses it cannot meet"
@@ -88,7 +98,32 @@ def register(sub: Any) -> None:
         action="store_true",
         help="also write sweep.png (results against the last --set option; extra 'plots')",
     )
+    add_wide_flag(sweep)
     sweep.set_defaults(handler=cmd_sweep)
+
+
+def bounded_workers(workers: int, points: int) -> int:
+    """``--workers`` capped at the number of points, with a note on stderr when capped, and a
+    warning above the CPUs this process may use (the runs then share them and take longer)."""
+    from redres.process_pool import usable_cpus
+
+    if workers < 1:
+        raise RedresError(f"--workers {workers}: must be >= 1")
+    if workers > points:
+        print(
+            f"note: --workers {workers}: {points} point{'s' if points != 1 else ''} to run, "
+            f"so {points} process{'es' if points != 1 else ''}",
+            file=sys.stderr,
+        )
+        workers = points
+    cpus = usable_cpus()
+    if workers > cpus:
+        print(
+            f"warning: --workers {workers} is above the {cpus} CPU{'s' if cpus != 1 else ''} "
+            "here: the runs share them, so the sweep takes longer, not less",
+            file=sys.stderr,
+        )
+    return workers
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -104,10 +139,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 f"{error} (checked against {method}, the scenario's method; another: --method)"
             ) from None
         raise
-    if args.workers > 1 or args.scheduler:  # fail before solving when dask is missing
+    if args.scheduler:  # fail before solving when dask is missing
         from redres.parallel import require_distributed
 
         require_distributed()
+    workers = args.workers if args.scheduler else bounded_workers(args.workers, len(points))
     require_extras(method)
     if args.plot:  # fail before solving when the picture cannot be drawn
         from redres.plots.backend import require_matplotlib
@@ -117,7 +153,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     note_dropped_options(scenario, base_plan)
     note_no_step_box(scenario, base_plan)
     out = args.out or default_out_dir(scenario, f"sweep-{method}")
-    with output_folder(out) as out_dir, progress_bar(len(points), "sweep", unit="run") as bar:
+    compiles = workers == 1 and uses_numba(method)  # compiles in this process only
+    bar = progress_bar(len(points), "sweep", unit="run", compiles=compiles)
+    with output_folder(out) as out_dir, bar:
 
         def progress(point: SweepPoint, row: CompareRow) -> None:
             bar.describe(point.label)
@@ -131,22 +169,23 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                     points,
                     out_dir,
                     keep_going=args.keep_going,
-                    workers=args.workers,
+                    workers=workers,
                     scheduler=args.scheduler,
                     on_done=progress,
+                    dask_logs=args.dask_logs,
                 )
         except SweepInterrupted as stop:
             names = [name for name, _ in points[0].settings]
             write_sweep(out_dir, scenario, method, stop.points, stop.rows, names)
             print(f"interrupted: {len(stop.rows)} of {len(points)} runs written to {out_dir}")
-            print(format_sweep(stop.points, stop.rows))
+            print(format_sweep(stop.points, stop.rows, table_width(args)))
             return EXIT_INTERRUPTED
     write_sweep(out_dir, scenario, method, points, rows)
+    plural = "" if len(rows) == 1 else "s"
+    print(f"scenario {scenario.name}, {method}: {len(rows)} run{plural}, written to {out_dir}")
+    print(format_sweep(points, rows, table_width(args)))
     if args.plot:
         from redres.plots import write_sweep_plot
 
         print(f"pictures         {write_sweep_plot(out_dir)}")
-    plural = "" if len(rows) == 1 else "s"
-    print(f"scenario {scenario.name}, {method}: {len(rows)} run{plural}, written to {out_dir}")
-    print(format_sweep(points, rows))
     return EXIT_OK

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from redres.kinds import RobotKind, register_kind
+from redres.planar.clearance_report import clearance_summary
 from redres.planar.files import write_planar_scenario_copy
 from redres.planar.ik import pose_ik
 from redres.planar.problem import build_planar_problem
@@ -19,5 +20,6 @@ register_kind(
         copy_files=write_planar_scenario_copy,
         pose_ik=pose_ik,
         drawing="redres.plots.planar_drawing",
+        clearance_summary=clearance_summary,
     )
 )

@@ -194,6 +194,13 @@ class PlanarProblem(Problem):
         )
         return self._task_from_pose(pose), clearances, constraints
 
+    def clearance_pair_names(self) -> list[str]:
+        """``control point 1 (link 2 at 0.5) and obstacles[0]``, ... per entry of
+        :meth:`clearances`."""
+        from redres.planar.clearance_report import clearance_pair_names
+
+        return clearance_pair_names(self)
+
     def reach_shortfall(self, target: FloatArray) -> float:
         """How far [m] the target's wrist point lies outside the arm's reach (0 if inside).
 

@@ -15,6 +15,7 @@ import numpy as np
 from redres.planar.obstacles import PlanarObstacle, parse_obstacle
 from redres.planar.paths import circle_path, line_path
 from redres.planar.scenario import PlanarScenario, RobotSpec
+from redres.planar.scene_check import check_obstacles_against_scene
 from redres.scenario import ClearanceSpec, ToleranceSpec
 from redres.schema import Table, check_number, flag, read_poses
 from redres.solver_table import TOP_KEYS, parse_solver
@@ -29,6 +30,7 @@ def parse_planar_scenario(root: Table, text: str, base_dir: Path | None) -> Plan
     targets = _path(root.table("path"), base_dir or Path.cwd())
     tolerance = _tolerance(root.table("tolerance"))
     obstacles = _obstacles(root)
+    check_obstacles_against_scene(root.source, robot.base, targets, obstacles)
     clearance = _clearance(root.table("clearance", None) if root.has("clearance") else None, robot)
     _check_lengths_against_reach(root, robot, tolerance, clearance)
     solver = parse_solver(root.table("solver", {}), robot.n_joints)
