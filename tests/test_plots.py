@@ -93,9 +93,15 @@ def test_forward_kinematics_of_the_pictures_is_eq_9(run_dir: Path) -> None:
     assert not geo.unmet().any()
 
 
-def test_write_plots_writes_four_non_blank_pictures(run_dir: Path) -> None:
+def test_write_plots_writes_four_non_blank_pictures_and_the_replay(run_dir: Path) -> None:
     written = write_plots(run_dir)
-    assert [p.name for p in written] == ["arm.png", "joints.png", "clearance.png", "motion.gif"]
+    assert [p.name for p in written] == [
+        "arm.png",
+        "joints.png",
+        "clearance.png",
+        "motion.gif",
+        "viewer.html",
+    ]
     sizes = {"arm.png": (800, 700), "joints.png": (800, 650), "clearance.png": (800, 750)}
     for name, size in sizes.items():
         image = Image.open(run_dir / name)
@@ -399,7 +405,9 @@ def test_cli_run_plot_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str
     out = tmp_path / "run"
     assert main(["run", str(scenario), "--out", str(out), "--plot"]) == 0
     captured = capsys.readouterr()
-    assert "pictures         arm.png, joints.png, clearance.png, motion.gif" in captured.out
+    assert "pictures         arm.png, joints.png, clearance.png, motion.gif, viewer.html" in (
+        captured.out
+    )
     assert captured.err == ""  # no progress bar when stderr is not a terminal
     for name in ("arm.png", "joints.png", "clearance.png", "motion.gif"):
         (out / name).unlink()

@@ -319,3 +319,81 @@ def test_report_reuses_pictures_and_redraws_missing_or_stale_ones(
         "joints.png",
         "clearance.png",
     ]
+
+
+@needs_plots
+def test_report_embeds_the_3d_replay(run_dir: Path, run_report: Path) -> None:
+    """viewer.html is in the folder and, as text, in the page (an iframe's srcdoc)."""
+    import html as html_module
+
+    page = run_report.read_text(encoding="utf-8")
+    found = re.search(
+        r'<iframe class="viewer" title="viewer.html" sandbox="allow-scripts" '
+        r'srcdoc="([^"]*)"></iframe>',
+        page,
+    )
+    assert found
+    assert html_module.unescape(found.group(1)) == (run_dir / "viewer.html").read_text("utf-8")
+
+
+def wide_comparison(root: Path, run_dir: Path) -> Path:
+    """A compare folder whose compare.json has every column `redres compare` writes."""
+    compare = root / "cmp"
+    rows = []
+    for name in ("reduced_pattern_search", "sampled_dynamic_programming", "gradient_projection"):
+        shutil.copytree(run_dir, compare / name)
+        rows.append(
+            {
+                "method": name,
+                "success": True,
+                "status": "success",
+                "poses_met": 120,
+                "poses": 120,
+                "total_displacement_l1": 13.7485481,
+                "total_displacement_l2": 8.1,
+                "max_position_error_m": 0.000999991,
+                "max_orientation_error_deg": 0.0999,
+                "min_clearance_m": 0.0155630,
+                "function_evaluations": 1234567,
+                "wall_time_s": 12.25,
+                "verified": True,
+                "uses_step_box": False,
+                "reason": "",
+                "out_dir": str(compare / name),
+            }
+        )
+    (compare / "compare.json").write_text(json.dumps({"scenario": "x", "rows": rows}))
+    return compare
+
+
+def test_comparison_table_drops_empty_columns_and_the_usual_folders(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    from redres.report import comparison_table
+
+    table = comparison_table(wide_comparison(tmp_path, run_dir))
+    heads = re.findall(r"<th>([^<]*)</th>", table)
+    assert "reason" not in heads and "folder" not in heads  # empty; DIR/<method>/ every time
+    assert table.startswith('<div class="wide">')
+
+
+@needs_plots
+@pytest.mark.skipif(not CHROMIUM.exists(), reason="no /usr/bin/chromium to lay the page out")
+def test_compare_report_table_fits_a_1200_px_page(run_dir: Path, tmp_path: Path) -> None:
+    from .cdp import Browser
+
+    compare = wide_comparison(tmp_path, run_dir)
+    page = write_report(compare)
+    browser = Browser(width=1200, height=900)
+    try:
+        browser.open(page.as_uri())
+        widths = browser.evaluate(
+            "(() => { const w = document.querySelector('.wide');"
+            " return [document.documentElement.scrollWidth, window.innerWidth,"
+            " w.scrollWidth, w.clientWidth]; })()"
+        )
+    finally:
+        browser.close()
+    page_width, window, table, box = widths
+    assert page_width <= window  # nothing runs off the page
+    assert table <= box  # and the table needs no scrolling of its own

@@ -36,6 +36,11 @@ pre { background: #f7f7f7; border: 1px solid #ddd; padding: 0.8em; overflow-x: a
       font-size: 0.85em; }
 figure { margin: 1em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { font-size: 0.9em; color: #555; }
+iframe.viewer { width: 100%; height: 600px; border: 1px solid #eee; }
+.wide { max-width: 100%; overflow-x: auto; }
+.wide table { font-size: 0.8em; } .wide th, .wide td { padding: 0.2em 0.35em; }
+.wide td { overflow-wrap: break-word; } .wide td.num { white-space: nowrap; }
+body.compare { max-width: 1160px; }
 .ok { color: #1a7f37; font-weight: bold; } .bad { color: #b2182b; font-weight: bold; }
 .note { background: #fff8e1; border: 1px solid #f0d58a; padding: 0.5em 0.8em; }
 """
@@ -48,6 +53,8 @@ CAPTIONS = {
     "clearance.png": "Smallest clearance per pose against d0; pose errors against the tolerance.",
     "motion.gif": "The arm moving along the path.",
     "compare.png": "Cumulative joint motion and smallest clearance per pose, one line per method.",
+    "viewer.html": "the run in 3-D: drag to turn it, the slider or play to move along the path "
+    "(the same page is in the folder, to open on its own).",
 }
 
 _SUMMARY_ROWS: tuple[tuple[str, str, str], ...] = (
@@ -111,6 +118,8 @@ def run_page(folder: Path) -> str:
     title = f"redres report: {summary.get('scenario', folder.name)} - {summary.get('method', '')}"
     parts = [f"<h1>{_e(title)}</h1>", _verdict(summary), "<h2>Summary</h2>"]
     parts.append(summary_table(summary))
+    parts.append("<h2>3-D replay</h2>")
+    parts.append(viewer_frame(folder))
     parts.append("<h2>Pictures</h2>")
     parts.extend(_run_pictures(folder, gif=True))
     parts.append("<h2>Scenario</h2>")
@@ -128,6 +137,8 @@ def compare_page(folder: Path) -> str:
     title = f"redres comparison: {scenario_name}"
     parts = [f"<h1>{_e(title)}</h1>", "<h2>Comparison</h2>", comparison_table(folder)]
     parts.extend(_pictures(folder, [("compare.png", _draw_compare)]))
+    parts.append("<h2>3-D replay</h2>")
+    parts.append(viewer_frame(folder, [m / name for m in methods for name in RESULT_FILES]))
     for method_dir in methods:
         summary = _read_json(method_dir / "summary.json")
         parts.append(f"<h2>{_e(method_dir.name)}</h2>")
@@ -136,7 +147,7 @@ def compare_page(folder: Path) -> str:
         parts.extend(_run_pictures(method_dir, gif=False))
     parts.append("<h2>Scenario</h2>")
     parts.append(_scenario_text(methods[0]))
-    return _document(title, parts)
+    return _document(title, parts, wide=True)
 
 
 def summary_table(summary: dict[str, Any]) -> str:
@@ -156,14 +167,22 @@ def comparison_table(folder: Path) -> str:
     """The rows of ``compare.json`` (or ``compare.csv``) as a table, columns as found.
 
     Known columns are labelled and formatted like the summary table (mm, deg, rad with 4
-    decimals); others keep their key and print 6 significant digits.
+    decimals); others keep their key and print 6 significant digits. A column empty in every
+    row is left out, and so is the folder when every method's is ``DIR/<method>/``: the table
+    has to fit the page.
     """
-    rows = _comparison_rows(folder)
+    rows = [_relative_folder(row, folder) for row in _comparison_rows(folder)]
     if not rows:
         return '<p class="note">No compare.json or compare.csv in this folder.</p>'
     columns: list[str] = []
     for row in rows:
         columns.extend(k for k in row if k not in columns)
+    usual = all(row.get("out_dir") == f"{row.get('method')}/" for row in rows)
+    columns = [
+        c
+        for c in columns
+        if any(row.get(c) not in (None, "") for row in rows) and not (c == "out_dir" and usual)
+    ]
     head = "".join(f"<th>{_e(_COMPARE_COLUMNS.get(c, (c, ''))[0])}</th>" for c in columns)
     body = []
     for row in rows:
@@ -175,7 +194,21 @@ def comparison_table(folder: Path) -> str:
             klass = ' class="num"' if numeric else ""
             cells.append(f"<td{klass}>{_e(_format(value, fmt))}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+    # Wrapped so a wide comparison scrolls inside its box instead of running off the page.
+    return f'<div class="wide"><table><tr>{head}</tr>{"".join(body)}</table></div>'
+
+
+def _relative_folder(row: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """The row with its ``out_dir`` inside ``folder`` shown relative to it (``slsqp/``): an
+    absolute path is the widest cell of the table and says nothing the page does not."""
+    out_dir = row.get("out_dir")
+    if isinstance(out_dir, str) and out_dir:
+        try:
+            relative = Path(out_dir).resolve().relative_to(folder.resolve())
+        except ValueError:
+            return row
+        return row | {"out_dir": f"{relative.as_posix()}/"}
+    return row
 
 
 def _cell_value(value: Any, fmt: str) -> Any:
@@ -248,6 +281,25 @@ def _newer_than(picture: Path, inputs: Iterable[Path]) -> bool:
         return False
     newest = max((p.stat().st_mtime_ns for p in inputs if p.is_file()), default=0)
     return picture.stat().st_mtime_ns >= newest
+
+
+def viewer_frame(folder: Path, inputs: list[Path] | None = None) -> str:
+    """``viewer.html`` of ``folder`` embedded in the page (an ``iframe`` holding it as text).
+
+    The replay is written first if it is missing or older than the files it is drawn from
+    (``inputs``, default the folder's result files); it needs no extra.
+    """
+    from redres.viewer import VIEWER, write_viewer
+
+    target = folder / VIEWER
+    if not _newer_than(target, inputs or [folder / name for name in RESULT_FILES]):
+        write_viewer(folder)
+    page = target.read_text(encoding="utf-8")
+    return (
+        f'<figure><iframe class="viewer" title="{VIEWER}" sandbox="allow-scripts" '
+        f'srcdoc="{_e(page)}"></iframe><figcaption>{_e(VIEWER)}: {_e(CAPTIONS[VIEWER])}'
+        "</figcaption></figure>"
+    )
 
 
 def _draw_compare(folder: Path) -> list[Path]:
@@ -340,13 +392,14 @@ def _e(text: str) -> str:
     return html.escape(text, quote=True)
 
 
-def _document(title: str, parts: list[str]) -> str:
+def _document(title: str, parts: list[str], wide: bool = False) -> str:
     from redres import __version__
 
     body = "\n".join(p for p in parts if p)
+    tag = '<body class="compare">' if wide else "<body>"  # a comparison table needs the room
     return (
         '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
-        f"<title>{_e(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n{body}\n"
+        f"<title>{_e(title)}</title>\n<style>{CSS}</style>\n</head>\n{tag}\n{body}\n"
         f'<p class="note">Written by redres {_e(__version__)} from the files of this '
         "folder: the tables are those of summary.json (the independent verifier's figures), "
         "the pictures are drawn from trajectory.csv and scenario.toml.</p>\n"

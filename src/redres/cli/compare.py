@@ -110,6 +110,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
         from redres.plots import write_compare_plot
 
         print(f"pictures         {write_compare_plot(out_dir, names)}")
+        from redres.viewer import write_viewer
+
+        print(f"3-D replay       {write_viewer(out_dir)}")
     plural = "" if len(rows) == 1 else "s"
     print(f"scenario {scenario.name}: {len(rows)} method{plural}, written to {out_dir}")
     print(format_table(rows))

@@ -51,6 +51,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
         written.append(write_sweep_plot(folder))
     elif folder_kind(folder) == "compare":
         written.append(write_compare_plot(folder))
+        from redres.viewer import write_viewer
+
+        written.append(write_viewer(folder))  # every method's run, to switch between
         for method_dir in method_folders(folder):
             written.extend(write_plots(method_dir, gif=not args.no_gif))
     else:

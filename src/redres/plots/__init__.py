@@ -26,7 +26,7 @@ from redres.plots.motion import motion_gif_bytes, write_motion_gif
 from redres.plots.sweep_plot import sweep_figure, write_sweep_plot
 from redres.spatial.scenario import SpatialScenario
 
-RUN_PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif")
+RUN_PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif", "viewer.html")
 """The files :func:`write_plots` writes into a result folder."""
 
 
@@ -38,7 +38,8 @@ def write_plots(folder: str | os.PathLike[str], *, gif: bool = True) -> list[Pat
         gif: also write ``motion.gif`` (the slowest picture, a few seconds).
 
     Returns:
-        The paths written, in the order of :data:`RUN_PICTURES`.
+        The paths written, in the order of :data:`RUN_PICTURES` (``viewer.html``: the 3-D
+        replay of :mod:`redres.viewer`).
     """
     require_matplotlib()
     geo = load_geometry(folder)
@@ -54,6 +55,9 @@ def write_plots(folder: str | os.PathLike[str], *, gif: bool = True) -> list[Pat
     ]
     if gif:
         written.append(motion(geo, folder))
+    from redres.viewer import write_viewer  # the 3-D replay: numpy only, no extra
+
+    written.append(write_viewer(folder, geo))
     return written
 
 

@@ -9,6 +9,7 @@ imports this package.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from dataclasses import dataclass, field
@@ -59,6 +60,23 @@ class RunGeometry:
     clearance: FloatArray = field(repr=False)
     point_clearance: FloatArray = field(repr=False)
     errors: FloatArray = field(repr=False)
+
+    @functools.cached_property
+    def link_clearance(self) -> FloatArray | None:
+        """``(k + 1,)`` smallest clearance of the whole links of a planar arm [m], whatever the
+        run constrained (:mod:`redres.plots.link_clearance`); ``None`` for a spatial arm or
+        without obstacles."""
+        if self.joints.shape[-1] != 2 or not self.scenario.obstacles:
+            return None
+        from redres.plots.link_clearance import whole_link_clearance
+
+        return whole_link_clearance(self.joints, tuple(self.scenario.obstacles))
+
+    @property
+    def points_only(self) -> bool:
+        """A planar run that keeps d0 at control points only (no whole link is constrained)."""
+        clearance = self.scenario.clearance
+        return self.joints.shape[-1] == 2 and bool(clearance.control_points) and not clearance.links
 
     @property
     def n_solved(self) -> int:

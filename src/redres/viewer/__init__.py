@@ -1,0 +1,67 @@
+"""``viewer.html``: an interactive 3-D replay of a result folder or a compare folder.
+
+One self-contained file (inline CSS, inline WebGL script, the scene as inline JSON) that opens
+offline in any browser with WebGL and makes no request: the robot at a pose chosen with a
+slider or played in turn, the obstacles with their d0 shells, the desired path and the tool's
+path, toggles for the collision geometry (or the control points) and the clearance shells, and
+for a compare folder one run per method to switch between. Only numpy is needed (no extra):
+the page draws its shapes itself from a few numbers each (:mod:`redres.viewer.scene`).
+
+Example::
+
+    from redres.viewer import write_viewer
+    write_viewer("results/paper-circle-pattern_search")
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from redres.io.atomic import write_text_atomic
+from redres.viewer.page import viewer_page
+from redres.viewer.scene import build_scene
+
+if TYPE_CHECKING:
+    from redres.plots.data import RunGeometry
+
+VIEWER = "viewer.html"
+"""The file name of the replay in a result or compare folder."""
+
+
+def viewer_html(folder: str | os.PathLike[str], geo: RunGeometry | None = None) -> str:
+    """The page of a result folder (one run) or a compare folder (every method's run).
+
+    Args:
+        folder: the folder.
+        geo: the run of a result folder, when the caller has it already (saves reading it).
+    """
+    from redres.folders import folder_kind
+    from redres.plots.data import load_geometry
+
+    path = Path(folder)
+    if geo is not None:
+        runs = [(geo.method or "run", geo)]
+    elif folder_kind(path) == "compare":
+        from redres.plots.compare_plot import method_folders
+
+        runs = [
+            (f.name, dataclasses.replace(load_geometry(f), method=f.name))
+            for f in method_folders(path)
+        ]
+    else:
+        geo = load_geometry(path)
+        runs = [(geo.method or "run", geo)]
+    return viewer_page(build_scene(runs))
+
+
+def write_viewer(folder: str | os.PathLike[str], geo: RunGeometry | None = None) -> Path:
+    """Write ``viewer.html`` into ``folder`` (a result or compare folder); returns its path."""
+    target = Path(folder) / VIEWER
+    write_text_atomic(target, viewer_html(folder, geo))
+    return target
+
+
+__all__ = ["VIEWER", "viewer_html", "write_viewer"]

@@ -1,0 +1,284 @@
+"""The 3-D scene of ``viewer.html``, computed from a trajectory and its scenario alone.
+
+A scene is a plain dictionary (written as JSON into the page) with
+
+- ``parts``: the shapes, each a primitive (``box`` of edge lengths ``size``, ``cylinder`` of
+  ``radius`` and ``height`` along its z-axis, centred; ``sphere`` of ``radius``; ``capsule`` of
+  ``radius`` around the segment from its origin to ``length`` along its z-axis), placed by a
+  fixed ``local`` 4x4 transform (row-major, [m]) in a moving frame (``frame``: index into each
+  pose's frames) or in the world (``frame = -1``), with an RGBA colour and a ``group`` the
+  page can show or hide (``robot``, ``collision``, ``obstacle``, ``shell``);
+- ``runs``: one per method, each with the frames of every pose (``(k + 1, F, 12)``: the top
+  three rows of each frame's 4x4 transform), the tool tip's path, the smallest clearance [m]
+  per pose and whether each pose is met;
+- ``desired``: the desired tool path (``(N, 3)`` [m]).
+
+Planar arms are lifted into the plane z = 0: link L's frame sits at joint L-1, turned about z
+by the absolute angle :math:`\\sum_{j \\le L} q_j` (eq. 9); links are drawn as bars of the link
+length (the links extruded), obstacles as upright cylinders, their d0 shells as wider
+translucent cylinders. Spatial arms use the chain's frames 0..n+1 and the problem's capsules
+(the collision geometry the run was checked with). Every number is rounded to 10 µm (1e-5) so
+the same trajectory always gives the same text.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from redres.plots.data import RunGeometry
+from redres.robots.base import FloatArray
+from redres.spatial.scenario import SpatialScenario
+
+DIGITS = 5
+"""Decimals kept [m] or [-]: 10 µm, far below what a screen shows."""
+ROBOT = (0.45, 0.55, 0.68, 1.0)
+"""Robot links (steel blue): a colour no obstacle or path uses, so a test can find them."""
+JOINT = (0.25, 0.3, 0.38, 1.0)
+COLLISION = (0.33, 0.15, 0.53, 0.35)
+"""Collision geometry overlay (translucent purple, as the control points of the pictures)."""
+CONTROL = (0.33, 0.15, 0.53, 1.0)
+OBSTACLE = (0.7, 0.09, 0.17, 1.0)
+SHELL = (0.88, 0.51, 0.08, 0.3)
+"""The d0 shell: translucent orange, as the d0 rings of the pictures."""
+
+
+def _r(values: Any) -> Any:
+    """Nested lists of floats rounded to :data:`DIGITS` (``-0.0`` written as ``0.0``)."""
+    array = np.round(np.asarray(values, dtype=float), DIGITS) + 0.0
+    return array.tolist()
+
+
+def _place(rotation: FloatArray, translation: FloatArray) -> list[float]:
+    """A row-major 4x4 transform ``[R t; 0 1]`` as 16 rounded numbers."""
+    matrix = np.eye(4)
+    matrix[:3, :3] = rotation
+    matrix[:3, 3] = translation
+    return list(_r(matrix.reshape(-1)))
+
+
+def _z_to(direction: FloatArray) -> FloatArray:
+    """A rotation taking the z-axis onto the unit vector of ``direction`` (identity if zero)."""
+    d = np.asarray(direction, dtype=float)
+    length = float(np.linalg.norm(d))
+    if length < 1e-12:
+        return np.eye(3)
+    z = d / length
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _part(
+    shape: str,
+    frame: int,
+    local: list[float],
+    color: tuple[float, ...],
+    group: str,
+    **size: Any,
+) -> dict[str, Any]:
+    part = {"shape": shape, "frame": frame, "local": local, "color": list(color), "group": group}
+    return part | {k: _r(v) for k, v in size.items()}
+
+
+def _capsule(frame: int, a: FloatArray, b: FloatArray, radius: float, **kw: Any) -> dict[str, Any]:
+    """A capsule of ``radius`` around the segment ``a``-``b`` fixed in ``frame``."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    local = _place(_z_to(b - a), a)
+    return _part("capsule", frame, local, radius=radius, length=float(np.linalg.norm(b - a)), **kw)
+
+
+# -- planar arms ---------------------------------------------------------------------------------
+def planar_frames(geo: RunGeometry) -> FloatArray:
+    """Frames ``(k + 1, n + 1, 3, 4)``: frame 0 the base, frame L link L (at joint L-1)."""
+    joints = geo.joints  # (k + 1, n + 1, 2)
+    angles = np.cumsum(geo.trajectory, axis=1)  # absolute link angles, eq. (9)
+    count, n = geo.trajectory.shape
+    frames = np.zeros((count, n + 1, 3, 4))
+    frames[:, 0, :3, :3] = np.eye(3)
+    frames[:, 0, :2, 3] = joints[:, 0]
+    c, s = np.cos(angles), np.sin(angles)
+    frames[:, 1:, 0, 0], frames[:, 1:, 0, 1] = c, -s
+    frames[:, 1:, 1, 0], frames[:, 1:, 1, 1] = s, c
+    frames[:, 1:, 2, 2] = 1.0
+    frames[:, 1:, :2, 3] = joints[:, :-1]
+    return frames
+
+
+def planar_parts(geo: RunGeometry) -> list[dict[str, Any]]:
+    """Links as bars, joints as short cylinders, control points, obstacles and d0 shells."""
+    lengths = np.asarray(geo.scenario.robot.link_lengths, dtype=float)
+    width = 0.08 * float(np.mean(lengths))
+    eye = np.eye(3)
+    parts = []
+    for link, length in enumerate(lengths, start=1):
+        local = _place(eye, np.array([length / 2, 0.0, 0.0]))
+        parts.append(_part("box", link, local, ROBOT, "robot", size=[length, width, width]))
+        joint = _place(eye, np.zeros(3))
+        parts.append(
+            _part("cylinder", link, joint, JOINT, "robot", radius=0.6 * width, height=1.3 * width)
+        )
+    base = _place(eye, np.zeros(3))
+    parts.append(_part("box", 0, base, JOINT, "robot", size=[2 * width, 2 * width, 1.2 * width]))
+    for link, fraction in geo.scenario.clearance.control_points:
+        point = np.array([fraction * lengths[link - 1], 0.0, 0.0])
+        local = _place(eye, point)
+        parts.append(_part("sphere", link, local, CONTROL, "collision", radius=0.55 * width))
+    for link in geo.scenario.clearance.links:  # a whole link kept d0 away: its segment
+        a, b = np.zeros(3), np.array([lengths[link - 1], 0.0, 0.0])
+        parts.append(_capsule(link, a, b, 0.3 * width, color=COLLISION, group="collision"))
+    height = 4.0 * width
+    has_clearance = bool(geo.control_points.shape[1] or geo.scenario.clearance.links)
+    for obstacle in geo.scenario.obstacles:
+        center = np.array([*obstacle.center, 0.0])
+        local = _place(eye, center)
+        radius = obstacle.radius
+        parts.append(
+            _part("cylinder", -1, local, OBSTACLE, "obstacle", radius=radius, height=height)
+        )
+        if has_clearance and geo.d0 > 0:
+            shell = radius + geo.d0
+            parts.append(
+                _part("cylinder", -1, local, SHELL, "shell", radius=shell, height=1.02 * height)
+            )
+    return parts
+
+
+# -- spatial arms --------------------------------------------------------------------------------
+def spatial_frames(geo: RunGeometry) -> tuple[FloatArray, Any]:
+    """Frames ``(k + 1, n + 2, 3, 4)`` of the chain, and the problem (for its capsules)."""
+    from redres.spatial.problem import build_spatial_problem
+
+    scenario = geo.scenario
+    assert isinstance(scenario, SpatialScenario)
+    problem = build_spatial_problem(scenario)
+    rot, pos = problem.spatial_chain.frames(geo.trajectory)
+    return np.concatenate([rot, pos[..., None]], axis=-1), problem
+
+
+def spatial_parts(geo: RunGeometry, problem: Any) -> list[dict[str, Any]]:
+    """The problem's capsules as the robot (its collision geometry), obstacles and d0 shells.
+
+    The robot is drawn with the shapes the run was checked with; a capsule of zero radius (a
+    control point) as a small sphere.
+    """
+    from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, SphereObstacle
+
+    links = problem.capsule_links
+    reach = float(np.max(np.linalg.norm(geo.joints[0] - geo.joints[0, :1], axis=-1)))
+    dot = max(0.01 * reach, 0.004)
+    parts = []
+    # The kinematic skeleton (thin rods from each frame to the next joint): what is left when
+    # the collision geometry is hidden.
+    chain = problem.spatial_chain
+    starts, ends = chain.link_segments()
+    rods = [(0, np.zeros(3), np.asarray(chain.origins[0][:3, 3]))]
+    rods += [(link + 1, starts[link], ends[link]) for link in range(starts.shape[0])]
+    for frame, a, b in rods:
+        if np.linalg.norm(b - a) > 1e-9:
+            parts.append(_capsule(frame, a, b, 0.8 * dot, color=JOINT, group="robot"))
+    for k in range(links.size):
+        frame, radius = int(links[k]), float(problem.capsule_radii[k])
+        a, b = problem.capsule_starts[k], problem.capsule_ends[k]
+        if radius <= 0.0:
+            local = _place(np.eye(3), a)
+            parts.append(_part("sphere", frame, local, CONTROL, "collision", radius=dot))
+        else:
+            parts.append(_capsule(frame, a, b, radius, color=ROBOT, group="collision"))
+    for frame in range(geo.joints.shape[1] - 1):  # the joints, where the capsules meet
+        local = _place(np.eye(3), np.zeros(3))
+        parts.append(_part("sphere", frame, local, JOINT, "robot", radius=1.5 * dot))
+    d0 = geo.d0
+    eye = np.eye(3)
+    for obstacle in problem.obstacles:
+        if isinstance(obstacle, SphereObstacle):
+            local = _place(eye, np.array(obstacle.center))
+            parts.append(_part("sphere", -1, local, OBSTACLE, "obstacle", radius=obstacle.radius))
+            if d0 > 0:
+                radius = obstacle.radius + d0
+                parts.append(_part("sphere", -1, local, SHELL, "shell", radius=radius))
+        elif isinstance(obstacle, CapsuleObstacle):
+            a, b = np.array(obstacle.start), np.array(obstacle.end)
+            parts.append(_capsule(-1, a, b, obstacle.radius, color=OBSTACLE, group="obstacle"))
+            if d0 > 0:
+                parts.append(_capsule(-1, a, b, obstacle.radius + d0, color=SHELL, group="shell"))
+        elif isinstance(obstacle, BoxObstacle):
+            local = _place(obstacle.rotation, np.array(obstacle.center))
+            size = np.array(obstacle.size)
+            parts.append(_part("box", -1, local, OBSTACLE, "obstacle", size=size))
+            if d0 > 0:  # the box grown by d0 on every side (the true shell has rounded edges)
+                parts.append(_part("box", -1, local, SHELL, "shell", size=size + 2 * d0))
+    return parts
+
+
+# -- the scene -----------------------------------------------------------------------------------
+def run_frames(geo: RunGeometry) -> tuple[FloatArray, Any]:
+    """Frames ``(k + 1, F, 3, 4)`` of a run, and the spatial problem (``None`` if planar)."""
+    if isinstance(geo.scenario, SpatialScenario):
+        return spatial_frames(geo)
+    return planar_frames(geo), None
+
+
+def run_entry(geo: RunGeometry, label: str) -> dict[str, Any]:
+    """One run of the scene: its frames, tool path, clearance and met poses per pose."""
+    frames, _ = run_frames(geo)
+    tips = geo.joints[:, -1]
+    if tips.shape[-1] == 2:
+        tips = np.concatenate([tips, np.zeros((tips.shape[0], 1))], axis=-1)
+    clearance = [None if not math.isfinite(v) else round(float(v), 7) for v in geo.clearance]
+    unmet = [False, *(bool(v) for v in geo.unmet())]
+    extra: dict[str, Any] = {}
+    if geo.link_clearance is not None and geo.points_only:  # what the control points leave out
+        extra["link_clearance"] = [round(float(v), 7) for v in geo.link_clearance]
+    return extra | {
+        "label": label,
+        "title": geo.title(),
+        "frames": _r(frames.reshape(frames.shape[0], frames.shape[1], 12)),
+        "tool": _r(tips),
+        "clearance": clearance,
+        "unmet": unmet,
+        "poses": geo.n_solved,
+    }
+
+
+def build_scene(runs: list[tuple[str, RunGeometry]]) -> dict[str, Any]:
+    """The scene of one run or several runs of the same scenario (a compare folder).
+
+    Args:
+        runs: ``(label, geometry)`` pairs; the first one's scenario gives the shapes.
+    """
+    label, first = runs[0]
+    if isinstance(first.scenario, SpatialScenario):
+        _, problem = spatial_frames(first)
+        parts = spatial_parts(first, problem)
+        planar = False
+    else:
+        parts = planar_parts(first)
+        planar = True
+    targets = np.asarray(first.scenario.targets, dtype=float)
+    desired = targets[:, :3] if not planar else np.column_stack([targets[:, :2], 0 * targets[:, 0]])
+    return {
+        "name": first.scenario.name,
+        "planar": planar,
+        "d0": first.d0,
+        "n_poses": first.scenario.n_poses,
+        "parts": parts,
+        "desired": _r(desired),
+        "runs": [run_entry(geo, name) for name, geo in runs],
+        "clearance_kind": clearance_kind(first),
+    }
+
+
+def clearance_kind(geo: RunGeometry) -> str:
+    """What the run's clearance is measured on, in words, for the page's read-out."""
+    if isinstance(geo.scenario, SpatialScenario):
+        return "link capsules"
+    clearance = geo.scenario.clearance
+    if clearance.links:
+        return "links " + ", ".join(str(v) for v in clearance.links)
+    if clearance.control_points:
+        return "control points"
+    return "nothing"

@@ -1,0 +1,187 @@
+"""viewer.html: the 3-D replay is one offline file, deterministic, and shows the robot moving.
+
+The scene's frames are checked against the pictures' forward kinematics; the page is opened in
+headless chromium (WebGL on SwiftShader) through the DevTools protocol, with the network off,
+to see every request it makes and to take screenshots at two poses.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from redres.plots.data import load_geometry
+from redres.plots.link_clearance import link_clearances, whole_link_clearance
+from redres.runner import run_scenario
+from redres.scenario_file import builtin_text, parse_scenario
+from redres.viewer import viewer_html, write_viewer
+
+from .cdp import CHROMIUM, Browser
+from .short_run import make_short_run
+
+SPATIAL_POSES = 6
+
+
+@pytest.fixture(scope="module")
+def planar_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return make_short_run(tmp_path_factory.mktemp("viewer") / "planar", steps=10)
+
+
+@pytest.fixture(scope="module")
+def spatial_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    text = builtin_text("panda-circle").replace("steps = 72 ", f"steps = {SPATIAL_POSES} ")
+    scenario = parse_scenario(text, source="<short panda>")
+    folder = tmp_path_factory.mktemp("viewer") / "spatial"
+    run = run_scenario(scenario, "gradient_projection", out_dir=folder)
+    assert run.result.success, run.result.message
+    return folder
+
+
+def scene_of(page: str) -> dict:
+    found = re.search(r"window\.REDRES_SCENE = (\{.*?\});</script>", page)
+    assert found
+    return json.loads(found.group(1))
+
+
+def homogeneous(rows: list[float]) -> np.ndarray:
+    return np.vstack([np.array(rows).reshape(3, 4), [0.0, 0.0, 0.0, 1.0]])
+
+
+def test_planar_frames_put_each_link_between_its_joints(planar_run: Path) -> None:
+    geo = load_geometry(planar_run)
+    scene = scene_of(viewer_html(planar_run))
+    (run,) = scene["runs"]
+    lengths = geo.scenario.robot.link_lengths
+    assert len(run["frames"]) == geo.n_solved + 1
+    for i, frames in enumerate(run["frames"]):
+        for link, length in enumerate(lengths, start=1):
+            frame = homogeneous(frames[link])
+            start = frame @ [0.0, 0.0, 0.0, 1.0]
+            end = frame @ [length, 0.0, 0.0, 1.0]  # the bar runs along the link's x-axis
+            np.testing.assert_allclose(start[:2], geo.joints[i, link - 1], atol=2e-5)
+            np.testing.assert_allclose(end[:2], geo.joints[i, link], atol=2e-5)
+    np.testing.assert_allclose(np.array(run["tool"])[:, :2], geo.joints[:, -1], atol=1e-5)
+    groups = {part["group"] for part in scene["parts"]}
+    assert groups == {"robot", "collision", "obstacle", "shell"}
+    (shell,) = [p for p in scene["parts"] if p["group"] == "shell"]
+    assert shell["radius"] == pytest.approx(0.03 + 0.015)  # obstacle radius + d0
+    assert scene["clearance_kind"] == "control points"
+    # Only control points are kept: the whole links' clearance is in the scene too.
+    np.testing.assert_allclose(run["link_clearance"], geo.link_clearance, atol=1e-6)
+
+
+def test_spatial_frames_are_the_chain_frames(spatial_run: Path) -> None:
+    geo = load_geometry(spatial_run)
+    scene = scene_of(viewer_html(spatial_run))
+    (run,) = scene["runs"]
+    origins = np.array(run["frames"])[:, :, [3, 7, 11]]
+    np.testing.assert_allclose(origins, geo.joints, atol=1e-5)
+    capsules = [p for p in scene["parts"] if p["shape"] == "capsule" and p["group"] == "collision"]
+    assert [p["radius"] for p in capsules] == list(geo.scenario.clearance.link_radii)
+    (sphere,) = [p for p in scene["parts"] if p["group"] == "obstacle"]
+    (shell,) = [p for p in scene["parts"] if p["group"] == "shell"]
+    assert shell["radius"] == pytest.approx(sphere["radius"] + geo.d0)
+    assert "link_clearance" not in run
+
+
+def test_the_page_is_one_offline_file_and_deterministic(planar_run: Path, tmp_path: Path) -> None:
+    page = write_viewer(planar_run).read_text(encoding="utf-8")
+    assert page == viewer_html(planar_run)  # same trajectory, same bytes
+    assert not re.search(r"https?:|//cdn|\bimport\b|fetch\(|XMLHttpRequest", page)
+    assert not re.search(r"\b(?:src|href)=", page)
+    assert len(page.encode()) < 300_000
+
+
+def test_a_compare_folder_has_one_run_per_method(planar_run: Path, tmp_path: Path) -> None:
+    compare = tmp_path / "cmp"
+    shutil.copytree(planar_run, compare / "pattern_search")
+    make_short_run(compare / "shorter", steps=6)
+    (compare / "compare.json").write_text("[]")
+    scene = scene_of(viewer_html(compare))
+    assert [run["label"] for run in scene["runs"]] == ["pattern_search", "shorter"]
+    assert [run["poses"] for run in scene["runs"]] == [10, 6]
+
+
+def test_whole_link_clearance_against_dense_sampling() -> None:
+    from types import SimpleNamespace
+
+    def CircleObstacle(center: tuple[float, float], radius: float) -> SimpleNamespace:  # noqa: N802
+        return SimpleNamespace(center=center, radius=radius)
+
+    rng = np.random.default_rng(3)
+    joints = rng.uniform(-0.3, 0.3, size=(20, 5, 2))
+    obstacles = (CircleObstacle((0.05, -0.02), 0.04), CircleObstacle((-0.1, 0.1), 0.02))
+    t = np.linspace(0.0, 1.0, 4001)
+    a, b = joints[:, :-1], joints[:, 1:]
+    points = a[..., None, :] + t[:, None] * (b - a)[..., None, :]  # (20, 4, 4001, 2)
+    sampled = np.full(a.shape[:2], np.inf)
+    for obstacle in obstacles:
+        gap = np.linalg.norm(points - np.array(obstacle.center), axis=-1) - obstacle.radius
+        sampled = np.minimum(sampled, gap.min(axis=-1))
+    exact = link_clearances(joints, obstacles)
+    assert np.all(exact <= sampled + 1e-12)
+    np.testing.assert_allclose(exact, sampled, atol=2e-4)  # 0.6 m links / 4000 samples
+    np.testing.assert_array_equal(whole_link_clearance(joints, obstacles), exact.min(axis=1))
+
+
+needs_chromium = pytest.mark.skipif(
+    not CHROMIUM.exists(),
+    reason="no /usr/bin/chromium (apt-get install chromium) to open viewer.html headless",
+)
+
+
+def robot_pixels(browser: Browser) -> np.ndarray:
+    """Pixels that change when the robot (and its collision shapes) are hidden: the robot."""
+    from PIL import Image
+
+    def shot() -> np.ndarray:
+        return np.asarray(Image.open(io.BytesIO(browser.screenshot())).convert("RGB"), dtype=int)
+
+    shown = shot()
+    browser.evaluate("redresViewer.toggle('robot', false); redresViewer.toggle('collision', false)")
+    hidden = shot()
+    browser.evaluate("redresViewer.toggle('robot', true); redresViewer.toggle('collision', true)")
+    return np.any(np.abs(shown - hidden) > 24, axis=-1)
+
+
+@needs_chromium
+def test_viewer_opens_offline_and_the_slider_moves_the_robot(
+    planar_run: Path, spatial_run: Path
+) -> None:
+    from PIL import Image
+
+    pages = [write_viewer(planar_run), write_viewer(spatial_run)]
+    browser = Browser(width=800, height=600)
+    try:
+        for page in pages:
+            browser.requests.clear()
+            browser.open(page.as_uri())
+            assert browser.evaluate("!!document.getElementById('view').getContext('webgl')")
+            picture = Image.open(io.BytesIO(browser.screenshot())).convert("RGB")
+            pixels = np.asarray(picture, dtype=int)
+            assert pixels.shape == (600, 800, 3)
+            assert np.mean(np.any(pixels < 235, axis=-1)) > 0.02  # not blank
+            at_end = robot_pixels(browser)
+            assert at_end.sum() > 1500, at_end.sum()  # the robot is drawn, and large
+            # Move the slider as a user does: set its value and fire its input event.
+            browser.evaluate(
+                "(() => { const s = document.getElementById('pose'); s.value = '0';"
+                " s.dispatchEvent(new Event('input')); })()"
+            )
+            assert browser.evaluate("redresViewer.state.pose") == 0
+            status = browser.evaluate("document.getElementById('status').textContent")
+            assert status.startswith("pose 0 /"), status
+            at_start = robot_pixels(browser)
+            assert at_start.sum() > 1500
+            moved = np.mean(at_start != at_end)
+            assert moved > 0.002, moved  # the robot is elsewhere at pose 0
+            # Nothing but the page itself was asked for.
+            assert browser.requests == [page.as_uri()], browser.requests
+    finally:
+        browser.close()
