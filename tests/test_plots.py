@@ -102,7 +102,7 @@ def test_write_plots_writes_four_non_blank_pictures_and_the_replay(run_dir: Path
         "motion.gif",
         "viewer.html",
     ]
-    sizes = {"arm.png": (800, 700), "joints.png": (800, 650), "clearance.png": (800, 750)}
+    sizes = {"arm.png": (800, 840), "joints.png": (960, 650), "clearance.png": (800, 750)}
     for name, size in sizes.items():
         image = Image.open(run_dir / name)
         assert image.size == size
@@ -120,7 +120,7 @@ def test_arm_picture_draws_the_obstacle_where_the_scenario_puts_it(run_dir: Path
     figure = arm_figure(geo)
     ax = figure.axes[0]
     image = Image.open(io.BytesIO(png_bytes(figure))).convert("RGB")
-    assert image.size == (800, 700)
+    assert image.size == (800, 840)
     to_pixel = pixel_mapper(figure, ax)
     (obstacle,) = geo.scenario.obstacles
     center, r = np.array(obstacle.center), obstacle.radius
@@ -209,7 +209,7 @@ def test_arm_picture_draws_the_desired_path_on_top_of_the_obstacle_and_the_arms(
     arms = [line for line in ax.get_lines() if line.get_marker() == "o" and line is not drawn]
     assert drawn.get_zorder() > min(line.get_zorder() for line in arms)  # the k-th poses
     assert drawn.get_path_effects()  # a halo keeps it readable on the dark red outline
-    assert "arm at every pose" in labels  # 10 poses: every one is drawn
+    assert "arm at every pose (colour: pose index)" in labels  # 10 poses: every one is drawn
 
 
 def test_the_stride_of_the_drawn_arms_reads_as_an_ordinal() -> None:
@@ -236,10 +236,9 @@ def test_joints_picture_labels_coinciding_box_lines_jointly(run_dir: Path) -> No
     assert sorted(line.get_color() for line in at_4) == ["C0", "C3"]
     # Dashes taking turns: the later line leaves gaps where the earlier one shows.
     assert all(line.get_linestyle() == "--" for line in at_4)
-    # The legend sits above the highest box line instead of over it.
+    # The legend sits right of the panel, over no line.
     figure.canvas.draw()
-    box = legend.get_window_extent().transformed(bottom.transData.inverted())
-    assert box.y0 > 8.0
+    assert legend.get_window_extent().x0 > bottom.get_window_extent().x1
 
 
 @pytest.mark.parametrize("where", [1, 5, 10])

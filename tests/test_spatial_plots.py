@@ -62,7 +62,7 @@ def test_the_z_label_reads_bottom_up(run_folder: Path) -> None:
 def test_every_picture_is_written_and_not_blank(run_folder: Path) -> None:
     for name, size in {
         "arm.png": (1200, 650),
-        "joints.png": (800, 650),
+        "joints.png": (960, 650),
         "clearance.png": (800, 750),
     }.items():
         path = run_folder / name
@@ -78,7 +78,7 @@ def test_every_picture_is_written_and_not_blank(run_folder: Path) -> None:
 
 def test_the_animation_moves(run_folder: Path) -> None:
     gif = Image.open(run_folder / "motion.gif")
-    assert gif.size == (320, 320) and gif.n_frames == POSES + 1
+    assert gif.size == (480, 480) and gif.n_frames == POSES + 1
     gif.seek(0)
     first = np.asarray(gif.convert("RGB"), dtype=int)
     gif.seek(gif.n_frames - 1)
@@ -90,3 +90,47 @@ def test_pictures_are_reproducible(run_folder: Path, tmp_path: Path) -> None:
     before = (run_folder / "arm.png").read_bytes()
     write_plots(run_folder, gif=False)
     assert (run_folder / "arm.png").read_bytes() == before
+
+
+def test_arm_picture_draws_the_link_capsules_and_the_d0_shell(run_folder: Path) -> None:
+    """The stick chain alone seemed to pass through the sphere: the capsules are drawn."""
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+
+    from redres.plots.spatial_arm import link_capsules, spatial_arm_figure
+
+    geo = load_geometry(run_folder)
+    starts, ends, radii = link_capsules(geo)
+    assert list(radii) == list(geo.scenario.clearance.link_radii)
+    assert starts.shape == (POSES + 1, 7, 3)
+    figure = spatial_arm_figure(geo)
+    for ax in figure.axes[:2]:
+        surfaces = [c for c in ax.collections if isinstance(c, Poly3DCollection)]
+        assert len(surfaces) == 1 + 7  # the sphere and the 7 capsules of the tightest pose
+        shells = [c for c in ax.collections if isinstance(c, Line3DCollection)]
+        assert len(shells) == 1  # the d0 shell as a wireframe
+    labels = [t.get_text() for t in figure.legends[0].get_texts()]
+    assert f"link capsules at pose {geo.tightest_pose()}" in labels
+    assert "d0 shell: 50 mm from the surface" in labels
+
+
+def test_the_desired_path_is_drawn_over_the_tool_path(run_folder: Path) -> None:
+    from redres.plots.spatial_arm import TOOL_PATH, spatial_arm_figure
+
+    figure = spatial_arm_figure(load_geometry(run_folder))
+    ax = figure.axes[0]
+    assert ax.computed_zorder is False  # our order, not mplot3d's per-artist depth sort
+    drawn = [line for line in ax.get_lines() if len(line.get_xdata())]  # no legend proxies
+    (desired,) = [line for line in drawn if line.get_color() == style.PATH]
+    (tool,) = [line for line in drawn if line.get_color() == TOOL_PATH]
+    assert desired.get_path_effects()  # white halo
+    assert desired.get_linewidth() > 2 * tool.get_linewidth() * 0.9  # wide under thin
+    assert desired.get_zorder() > max(c.get_zorder() for c in ax.collections)
+    assert tool.get_zorder() > desired.get_zorder()
+
+
+def test_the_animation_tick_labels_are_readable(run_folder: Path) -> None:
+    from redres.plots.spatial_arm import GIF_DPI, GIF_TICK_PT
+
+    assert GIF_TICK_PT * GIF_DPI / 72 >= 10  # pixels per tick label
+    gif = Image.open(run_folder / "motion.gif")
+    assert gif.size == (480, 480)

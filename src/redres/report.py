@@ -24,6 +24,7 @@ from typing import Any
 from redres.errors import MissingExtraError, RedresError
 from redres.folders import RESULT_FILES, folder_kind
 from redres.io.atomic import write_text_atomic
+from redres.viewer.embed import viewer_frame
 
 CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto;
@@ -53,8 +54,6 @@ CAPTIONS = {
     "clearance.png": "Smallest clearance per pose against d0; pose errors against the tolerance.",
     "motion.gif": "The arm moving along the path.",
     "compare.png": "Cumulative joint motion and smallest clearance per pose, one line per method.",
-    "viewer.html": "the run in 3-D: drag to turn it, the slider or play to move along the path "
-    "(the same page is in the folder, to open on its own).",
 }
 
 _SUMMARY_ROWS: tuple[tuple[str, str, str], ...] = (
@@ -119,7 +118,7 @@ def run_page(folder: Path) -> str:
     parts = [f"<h1>{_e(title)}</h1>", _verdict(summary), "<h2>Summary</h2>"]
     parts.append(summary_table(summary))
     parts.append("<h2>3-D replay</h2>")
-    parts.append(viewer_frame(folder))
+    parts.append(viewer_frame(folder, [folder / name for name in RESULT_FILES]))
     parts.append("<h2>Pictures</h2>")
     parts.extend(_run_pictures(folder, gif=True))
     parts.append("<h2>Scenario</h2>")
@@ -281,25 +280,6 @@ def _newer_than(picture: Path, inputs: Iterable[Path]) -> bool:
         return False
     newest = max((p.stat().st_mtime_ns for p in inputs if p.is_file()), default=0)
     return picture.stat().st_mtime_ns >= newest
-
-
-def viewer_frame(folder: Path, inputs: list[Path] | None = None) -> str:
-    """``viewer.html`` of ``folder`` embedded in the page (an ``iframe`` holding it as text).
-
-    The replay is written first if it is missing or older than the files it is drawn from
-    (``inputs``, default the folder's result files); it needs no extra.
-    """
-    from redres.viewer import VIEWER, write_viewer
-
-    target = folder / VIEWER
-    if not _newer_than(target, inputs or [folder / name for name in RESULT_FILES]):
-        write_viewer(folder)
-    page = target.read_text(encoding="utf-8")
-    return (
-        f'<figure><iframe class="viewer" title="{VIEWER}" sandbox="allow-scripts" '
-        f'srcdoc="{_e(page)}"></iframe><figcaption>{_e(VIEWER)}: {_e(CAPTIONS[VIEWER])}'
-        "</figcaption></figure>"
-    )
 
 
 def _draw_compare(folder: Path) -> list[Path]:

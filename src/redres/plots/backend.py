@@ -48,6 +48,14 @@ def new_figure(width_in: float, height_in: float, dpi: float) -> Figure:
     return figure
 
 
+def integer_ticks() -> Any:
+    """A tick locator on whole numbers only (pose indices: no "2.5")."""
+    require_matplotlib()
+    from matplotlib.ticker import MaxNLocator
+
+    return MaxNLocator(integer=True)
+
+
 def png_bytes(figure: Figure) -> bytes:
     """The figure as PNG bytes, at the figure's own dpi and size (no tight bounding box).
 

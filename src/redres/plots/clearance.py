@@ -1,8 +1,9 @@
 """``clearance.png``: where the clearance gets tight, and how close each pose is to its target.
 
 Top: the clearance of each control point from its nearest obstacle and the smallest clearance
-of the pose (control points and links) [mm] against the pose index, with d0. Middle: position
-errors |dx|, |dy| [mm] against the per-axis tolerance (a spatial arm: the distance
+of the pose (control points and links) [mm] against the pose index, with d0; a planar run that
+keeps only control points also shows its whole links' clearance, which nothing kept. Middle:
+position errors |dx|, |dy| [mm] against the per-axis tolerance (a spatial arm: the distance
 ‖p − p_d‖). Bottom: the orientation error [deg] against its tolerance. Poses that miss a limit
 are marked with red crosses.
 """
@@ -18,13 +19,17 @@ import numpy as np
 
 from redres.io.atomic import write_bytes_atomic
 from redres.plots import style
-from redres.plots.backend import new_figure, png_bytes
+from redres.plots.backend import integer_ticks, new_figure, png_bytes
 from redres.plots.data import TIGHT_MARGIN_M, RunGeometry, runs_of
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 FIGSIZE_IN = (8.0, 7.5)
+ZERO_ROOM = 0.06
+"""Room below zero in the error panels [fraction of the panel's top value]."""
+WHOLE_LINKS = "#636363"
+"""The whole links' clearance when only control points are kept (grey, dashed)."""
 
 
 def clearance_figure(geo: RunGeometry) -> Figure:
@@ -40,22 +45,32 @@ def clearance_figure(geo: RunGeometry) -> Figure:
     spatial = errors.shape[-1] == 2  # distance [m] and angle [rad] instead of |dx|, |dy|, |dphi|
     position = errors[:, :1] if spatial else errors[:, :2]
     for c, label in enumerate(["\u2016p \u2212 p_d\u2016"] if spatial else ["|dx|", "|dy|"]):
-        pos_ax.plot(poses, position[:, c] * 1e3, color=f"C{c}", lw=1.2, label=label)
+        values = position[:, c] * 1e3
+        label += f" (max {np.max(values, initial=0):.3g} mm)"
+        pos_ax.plot(poses, values, color=f"C{c}", lw=1.4, label=label, zorder=3, clip_on=False)
     pos_ax.axhline(tol.position * 1e3, color=style.TOLERANCE, ls="--", lw=1.2, label="tolerance")
     pos_ax.set_ylabel("position error [mm]")
-    pos_ax.set_ylim(0, max(tol.position * 1e3, float(np.max(position, initial=0)) * 1e3) * 1.15)
-    pos_ax.legend(loc="lower right", fontsize=8, ncol=3)
-    angle = errors[:, -1]
-    rot_ax.plot(poses, np.degrees(angle), color="C2", lw=1.2, label="|d\u03c6|")
-    rot_ax.axhline(math.degrees(tol.orientation), color=style.TOLERANCE, ls="--", lw=1.2)
+    top = max(tol.position * 1e3, float(np.max(position, initial=0)) * 1e3) * 1.15
+    # Zero sits a little above the bottom: an exact method's errors (all 0) stay in sight
+    # instead of merging with the axis line.
+    pos_ax.set_ylim(-ZERO_ROOM * top, top)
+    pos_ax.legend(loc="center right", fontsize=8, ncol=3)
+    angle = np.degrees(errors[:, -1])
+    label = f"|d\u03c6| (max {np.max(angle, initial=0):.3g} deg)"
+    rot_ax.plot(poses, angle, color="C2", lw=1.4, label=label, zorder=3, clip_on=False)
+    rot_ax.axhline(
+        math.degrees(tol.orientation), color=style.TOLERANCE, ls="--", lw=1.2, label="tolerance"
+    )
     rot_ax.set_ylabel("orientation error [deg]")
-    top = max(math.degrees(tol.orientation), float(np.degrees(np.max(angle, initial=0))))
-    rot_ax.set_ylim(0, top * 1.15)
+    top = max(math.degrees(tol.orientation), float(np.max(angle, initial=0))) * 1.15
+    rot_ax.set_ylim(-ZERO_ROOM * top, top)
+    rot_ax.legend(loc="center right", fontsize=8, ncol=2)
     rot_ax.set_xlabel("pose index")
     unmet = np.flatnonzero(geo.unmet()) + 1
     for ax in (clear_ax, pos_ax, rot_ax):
         ax.grid(True, color=style.GRID, linewidth=0.6)
         ax.set_xlim(0, max(1, geo.scenario.n_poses))
+        ax.xaxis.set_major_locator(integer_ticks())
         for pose in unmet:
             ax.axvline(pose, color="red", alpha=0.25, lw=2)
     if unmet.size:
@@ -71,7 +86,8 @@ def _clearance_panel(axis: Any, geo: RunGeometry, poses: np.ndarray) -> None:
     finite = np.isfinite(geo.clearance[1:])
     if finite.any():
         # Wide and pale underneath, so the control point that sets it stays visible on top.
-        axis.plot(poses, geo.clearance[1:] * 1e3, color="black", lw=5, alpha=0.25, label="smallest")
+        label = "smallest (control points)" if geo.points_only else "smallest"
+        axis.plot(poses, geo.clearance[1:] * 1e3, color="black", lw=5, alpha=0.25, label=label)
         tight = geo.tightest_pose()
         if tight is not None:
             value = geo.clearance[tight] * 1e3
@@ -104,6 +120,16 @@ def _clearance_panel(axis: Any, geo: RunGeometry, poses: np.ndarray) -> None:
             color=f"C{c + 4}",
             label=f"control point: link {link} at {fraction:g}",
         )
+    links = geo.link_clearance
+    if links is not None and geo.points_only:  # what the control points leave unchecked
+        axis.plot(
+            poses,
+            links[1:] * 1e3,
+            color=WHOLE_LINKS,
+            ls=(0, (2, 1.5)),
+            lw=1.2,
+            label=f"whole links, not kept (min {np.min(links[1:], initial=np.inf) * 1e3:.2f} mm)",
+        )
     if geo.d0 > 0:
         axis.axhline(geo.d0 * 1e3, color=style.TOLERANCE, ls="--", lw=1.2, label="d0")
     near = geo.tight_poses()
@@ -122,6 +148,8 @@ def _clearance_panel(axis: Any, geo: RunGeometry, poses: np.ndarray) -> None:
     low = [geo.d0 * 1e3]
     if finite.any():
         low.append(float(np.min(geo.clearance[1:][finite])) * 1e3)
+    if links is not None and geo.points_only and poses.size:
+        low.append(float(np.min(links[1:])) * 1e3)
     axis.set_ylim(bottom=min(0.0, *low))
 
 

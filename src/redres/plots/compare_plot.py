@@ -18,7 +18,7 @@ import numpy as np
 from redres.errors import RedresError
 from redres.io.atomic import write_bytes_atomic
 from redres.plots import style
-from redres.plots.backend import new_figure, png_bytes
+from redres.plots.backend import integer_ticks, new_figure, png_bytes
 from redres.plots.data import RunGeometry, load_geometry
 
 if TYPE_CHECKING:
@@ -29,6 +29,16 @@ LINE_STYLES = ("-", "--", "-.", ":")
 """Line styles of the methods in turn: solid, dashed, dash-dot, dotted."""
 FIRST_WIDTH, WIDTH_STEP, MIN_WIDTH = 3.0, 0.6, 1.2
 """Line width [pt] of the first method, the step down to the next, and the thinnest."""
+COLORS = ("C0", "C1", "C2", "C4", "C6", "C7", "C8", "C9")
+"""Method colours: matplotlib's cycle without its red (C3) and brown (C5), which read like the
+d0 line's dark red."""
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">")
+"""One marker shape per method, placed at staggered poses so that lines lying on each other
+(reduced_pattern_search and self_motion reach the same optimum) still show every method."""
+MARKS_PER_LINE = 8
+"""About this many markers along each line."""
+STOPPED = "#d7301f"
+"""The cross at the last pose of a method that stopped before the end."""
 
 
 def method_folders(
@@ -62,11 +72,22 @@ def compare_figure(runs: list[RunGeometry]) -> Figure:
     motion_ax, clear_ax = figure.subplots(2, 1, sharex=True)
     n_poses = max(run.scenario.n_poses for run in runs)
     d0_values = sorted({run.d0 for run in runs})
+    every = max(len(runs), round(n_poses / MARKS_PER_LINE))  # room for every method's offset
+    stopped_drawn = False
     for k, run in enumerate(runs):
-        color = f"C{k % 10}"
+        color = COLORS[k % len(COLORS)]
         # Methods often trace nearly the same curve: each later line is thinner and dashed
-        # differently, so it lies on top of the earlier ones without hiding them.
-        style_k = {"color": color, "ls": LINE_STYLES[k % len(LINE_STYLES)], "zorder": 2 + k}
+        # differently, so it lies on top of the earlier ones without hiding them, and each has
+        # its own marker at poses of its own.
+        offset = (k * every) // len(runs)
+        style_k = {
+            "color": color,
+            "ls": LINE_STYLES[k % len(LINE_STYLES)],
+            "zorder": 2 + k,
+            "marker": MARKERS[k % len(MARKERS)],
+            "ms": 5,
+            "markevery": (offset, every),
+        }
         width = max(MIN_WIDTH, FIRST_WIDTH - WIDTH_STEP * k)
         poses = np.arange(run.trajectory.shape[0])
         cumulative = np.concatenate(
@@ -76,9 +97,20 @@ def compare_figure(runs: list[RunGeometry]) -> Figure:
             f"{run.method}: {run.n_solved}/{run.scenario.n_poses} poses, {cumulative[-1]:.3f} rad"
         )
         motion_ax.plot(poses, cumulative, lw=width, label=label, **style_k)
-        if np.isfinite(run.clearance[1:]).any():
+        stop_label: str | None
+        finite = np.isfinite(run.clearance[1:]).any()
+        if finite:
             clearance = run.clearance[1:] * 1e3
             clear_ax.plot(poses[1:], clearance, lw=width, label=run.method, **style_k)
+        if run.n_solved < run.scenario.n_poses:  # it stopped: a cross where its line ends
+            k_last = run.n_solved
+            stop_label = None if stopped_drawn else "method stopped here"
+            stopped_drawn = True
+            cross = {"marker": "X", "ms": 11, "color": STOPPED, "ls": "", "zorder": 20}
+            cross |= {"markeredgecolor": "white", "markeredgewidth": 0.8}
+            motion_ax.plot([k_last], [cumulative[-1]], label=stop_label, **cross)
+            if finite and k_last > 0:
+                clear_ax.plot([k_last], [run.clearance[k_last] * 1e3], **cross)
     for d0 in d0_values:
         if d0 > 0:
             clear_ax.axhline(
@@ -92,6 +124,7 @@ def compare_figure(runs: list[RunGeometry]) -> Figure:
     if clear_ax.get_legend_handles_labels()[0]:
         clear_ax.legend(loc="best", fontsize=8)
     for ax in (motion_ax, clear_ax):
+        ax.xaxis.set_major_locator(integer_ticks())
         ax.grid(True, color=style.GRID, linewidth=0.6)
         ax.set_xlim(0, max(1, n_poses))
     figure.subplots_adjust(left=0.1, right=0.97, top=0.94, bottom=0.09, hspace=0.08)

@@ -3,7 +3,8 @@
 Top panel: each joint angle :math:`q_j` [rad] against the pose index 0..k. Bottom panel: the
 per-step motion :math:`|\\Delta q_{ij}| = |q_{ij} - q_{(i-1)j}|` [deg] of each joint against
 the pose index 1..k, with the per-step search box :math:`\\Delta\\theta_j` as dotted lines when
-the scenario sets one. Each joint's legend entry carries its total :math:`\\sum_i |\\Delta q_{ij}|`.
+the scenario sets one and the method imposes it. Each joint's legend entry carries its total
+:math:`\\sum_i |\\Delta q_{ij}|`; the legends sit right of the panels, over no line.
 """
 
 from __future__ import annotations
@@ -18,13 +19,17 @@ import numpy as np
 
 from redres.io.atomic import write_bytes_atomic
 from redres.plots import style
-from redres.plots.backend import new_figure, png_bytes
+from redres.plots.backend import integer_ticks, new_figure, png_bytes
 from redres.plots.data import RunGeometry
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-FIGSIZE_IN = (8.0, 6.5)
+FIGSIZE_IN = (9.6, 6.5)
+RIGHT = 0.76
+"""The panels end here [figure fraction]; the legends sit to their right, over no line."""
+MARKERS_UP_TO = 30
+"""Per-step points are marked only on runs of at most this many poses (more would clutter)."""
 
 
 def joints_figure(geo: RunGeometry) -> Figure:
@@ -42,10 +47,21 @@ def joints_figure(geo: RunGeometry) -> Figure:
         label = f"q{j + 1}  (\u03a3|\u0394q{j + 1}| = {total:.2f} rad)"
         top.plot(poses, traj[:, j], color=colors[j], linewidth=1.5, label=label)
         if steps_deg.shape[0]:
+            marker = "." if steps_deg.shape[0] <= MARKERS_UP_TO else ""
             bottom.plot(
-                poses[1:], steps_deg[:, j], color=colors[j], linewidth=1.2, marker=".", ms=3
+                poses[1:], steps_deg[:, j], color=colors[j], linewidth=1.2, marker=marker, ms=3
             )
     bounds = geo.scenario.solver.step_bounds
+    if bounds is not None and not uses_step_box(geo.method):
+        bottom.text(
+            1.02,
+            1.0,
+            f"{geo.method} does not\nimpose the per-step box",
+            transform=bottom.transAxes,
+            va="top",
+            fontsize=8,
+        )
+        bounds = None
     if bounds is not None:
         handles, labels = [], []
         for group, value in box_lines(bounds):
@@ -65,27 +81,41 @@ def joints_figure(geo: RunGeometry) -> Figure:
             handles,
             labels,
             handler_map={tuple: HandlerTuple(ndivide=None, pad=0)},
-            loc="upper right",
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
             fontsize=8,
-            ncol=min(len(labels), 4),
             title="per-step box \u0394\u03b8_j",
             title_fontsize=8,
         )
     top.set_ylabel("joint angle [rad]")
-    top.legend(loc="best", fontsize=8, ncol=2)
+    top.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     top.grid(True, color=style.GRID, linewidth=0.6)
     top.set_title(geo.title(), fontsize=10)
     bottom.set_ylabel("|\u0394q| per step [deg]")
     bottom.set_xlabel("pose index")
-    if bounds is not None:  # room above the highest box line for the legend
+    if bounds is not None:  # every box line inside the panel
         highest = max(float(np.max(steps_deg, initial=0.0)), math.degrees(max(bounds)))
-        bottom.set_ylim(0, 1.3 * highest if highest > 0 else 1.0)
+        bottom.set_ylim(0, 1.08 * highest if highest > 0 else 1.0)
     else:
         bottom.set_ylim(bottom=0)
     bottom.grid(True, color=style.GRID, linewidth=0.6)
     bottom.set_xlim(0, max(1, geo.scenario.n_poses))
-    figure.subplots_adjust(left=0.1, right=0.97, top=0.94, bottom=0.09, hspace=0.08)
+    bottom.xaxis.set_major_locator(integer_ticks())  # pose indices are whole numbers
+    figure.subplots_adjust(left=0.08, right=RIGHT, top=0.94, bottom=0.09, hspace=0.08)
     return figure
+
+
+def uses_step_box(method: str) -> bool:
+    """Whether ``method`` imposes the per-step box (an unknown or empty name: assume it does)."""
+    from redres.errors import RedresError
+    from redres.methods import get_method
+
+    if not method:
+        return True
+    try:
+        return get_method(method).uses_step_box
+    except RedresError:
+        return True
 
 
 def box_lines(bounds: Sequence[float]) -> list[tuple[list[int], float]]:

@@ -81,18 +81,18 @@ def draw_scene(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
             )
             ax.add_patch(ring)
             if k == 0:
-                handles.append((ring, f"d0 = {geo.d0 * 1e3:g} mm from the surface"))
+                kept = " (kept by the control points)" if geo.points_only else ""
+                handles.append((ring, f"d0 = {geo.d0 * 1e3:g} mm from the surface{kept}"))
     targets = geo.scenario.targets
-    # Above the arms (the tool tips sit on it) and haloed in white: a path that runs along an
-    # obstacle's outline would otherwise vanish in the outline's dark red.
+    # Above the arms (the tool tips sit on it), solid and haloed in white: a path that runs
+    # along an obstacle's outline (paper-circle) would otherwise vanish in the dark red.
     (path,) = ax.plot(
         targets[:, 0],
         targets[:, 1],
         color=style.PATH,
-        linestyle=(0, (4, 3)),
-        linewidth=1.6,
+        linewidth=1.8,
         zorder=style.PATH_ZORDER,
-        path_effects=[patheffects.withStroke(linewidth=3.6, foreground="white")],
+        path_effects=[patheffects.withStroke(linewidth=4.2, foreground="white")],
     )
     handles.append((path, "desired path"))
     base = geo.joints[0, 0]

@@ -34,6 +34,13 @@ if TYPE_CHECKING:
 
 FIGSIZE_IN = (12.0, 6.5)
 GIF_FIGSIZE_IN = (5.0, 5.0)
+GIF_DPI = 96
+"""The spatial GIF's resolution [dots per inch]: 480 px frames (3-D tick labels need room)."""
+GIF_TICK_PT = 8
+"""Tick labels of the GIF [pt]: 10.7 px at ``GIF_DPI``."""
+GIF_TITLE_PT = 10
+GIF_CAPSULE = "#6a8caf"
+"""The link capsules in the GIF (steel blue)."""
 MAX_DRAWN = 12
 """At most this many poses (plus the initial one) are drawn in ``arm.png``."""
 OBLIQUE_VIEW = (22.0, -135.0)
@@ -75,6 +82,7 @@ def _draw_obstacles(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
     handles: list[tuple[Any, str]] = []
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 28), np.linspace(0, np.pi, 15))
     sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], axis=-1)
+    shell_drawn = False
     for obstacle in _obstacles(geo):
         if isinstance(obstacle, SphereObstacle):
             xyz = np.array(obstacle.center) + obstacle.radius * sphere
@@ -87,7 +95,22 @@ def _draw_obstacles(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
                 linewidth=0.3,
                 alpha=0.55,
                 shade=False,
+                zorder=1,
             )
+            if geo.d0 > 0:  # the d0 shell: a capsule touching it is exactly d0 away
+                shell = np.array(obstacle.center) + (obstacle.radius + geo.d0) * sphere
+                ax.plot_wireframe(
+                    shell[..., 0],
+                    shell[..., 1],
+                    shell[..., 2],
+                    color=style.RING,
+                    linewidth=0.5,
+                    alpha=0.6,
+                    rstride=2,
+                    cstride=2,
+                    zorder=1.5,
+                )
+                shell_drawn = True
         elif isinstance(obstacle, CapsuleObstacle):
             ends = np.array([obstacle.start, obstacle.end])
             ax.plot(*ends.T, color=style.OBSTACLE_EDGE, lw=8, alpha=0.5, solid_capstyle="round")
@@ -99,24 +122,94 @@ def _draw_obstacles(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
                         ax.plot(*corners[[i, j]].T, color=style.OBSTACLE_EDGE, lw=1.5)
     if geo.scenario.obstacles:
         proxy = ax.plot([], [], color=style.OBSTACLE_EDGE, lw=6, alpha=0.5)[0]
-        label = f"obstacle (d0 = {geo.d0 * 1e3:g} mm from the link capsules)"
-        handles.append((proxy, label))
+        handles.append((proxy, "obstacle"))
+    if shell_drawn:
+        proxy = ax.plot([], [], color=style.RING, lw=1.0)[0]
+        handles.append((proxy, f"d0 shell: {geo.d0 * 1e3:g} mm from the surface"))
     return handles
 
 
-def _draw_arm(ax: Any, joints: FloatArray, color: Any, width: float, size: float) -> Any:
-    (line,) = ax.plot(*joints.T, color=color, lw=width, marker="o", ms=size)
+def _draw_arm(
+    ax: Any, joints: FloatArray, color: Any, width: float, size: float, zorder: float = 3.0
+) -> Any:
+    (line,) = ax.plot(*joints.T, color=color, lw=width, marker="o", ms=size, zorder=zorder)
     return line
+
+
+def link_capsules(geo: RunGeometry) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The robot's capsules at every pose: starts, ends ``(k + 1, m, 3)`` [m], radii ``(m,)``.
+
+    These are the shapes the clearance is measured on (link radii, extra capsules); control
+    points (radius 0) are left out.
+    """
+    from redres.spatial.problem import build_spatial_problem
+
+    scenario = geo.scenario
+    assert isinstance(scenario, SpatialScenario)
+    problem = build_spatial_problem(scenario)
+    starts, ends = problem.capsule_segments(geo.trajectory)
+    radii = np.asarray(problem.capsule_radii, dtype=float)
+    keep = radii > 0
+    return starts[:, keep], ends[:, keep], radii[keep]
+
+
+def _tube(a: FloatArray, b: FloatArray, radius: float, sides: int = 14) -> FloatArray:
+    """Surface points ``(2 + 2 * 5, sides + 1, 3)`` of a capsule: a cylinder with half-sphere
+    ends of ``radius`` [m] around the segment ``a``-``b``."""
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    z = axis / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    u = np.linspace(0.0, 2 * np.pi, sides + 1)
+    ring = np.cos(u)[:, None] * x + np.sin(u)[:, None] * y  # (sides + 1, 3)
+    rows = []
+    for t in np.linspace(-np.pi / 2, 0.0, 5):  # the cap at a, then the cap at b
+        rows.append(a + radius * (np.cos(t) * ring + np.sin(t) * z))
+    for t in np.linspace(0.0, np.pi / 2, 5):
+        rows.append(b + radius * (np.cos(t) * ring + np.sin(t) * z))
+    return np.array(rows)
+
+
+def _draw_capsules(
+    ax: Any, starts: FloatArray, ends: FloatArray, radii: FloatArray, color: Any, alpha: float
+) -> list[Any]:
+    """The capsules of one pose as translucent surfaces; returns the artists (to remove)."""
+    artists = []
+    for a, b, radius in zip(starts, ends, radii, strict=True):
+        xyz = _tube(a, b, float(radius))
+        artists.append(
+            ax.plot_surface(
+                xyz[..., 0],
+                xyz[..., 1],
+                xyz[..., 2],
+                color=color,
+                alpha=alpha,
+                linewidth=0,
+                shade=True,
+                zorder=2,
+            )
+        )
+    return artists
 
 
 def _scene(ax: Any, geo: RunGeometry, view: tuple[float, float]) -> list[tuple[Any, str]]:
     """Obstacles, desired path, base; equal scales; returns legend handles."""
+    from matplotlib import patheffects
+
+    # Drawn in a fixed order (mplot3d's depth sort puts a whole line behind a sphere): the
+    # obstacles, the capsules, the arms, then the paths on top, the desired one wide with a
+    # white halo and the tool's thinner on it, so both show where they coincide.
+    ax.computed_zorder = False
     handles = _draw_obstacles(ax, geo)
     path = geo.scenario.targets[:, :3]
-    (desired,) = ax.plot(*path.T, color=style.PATH, ls=(0, (4, 3)), lw=1.4)
+    halo = [patheffects.withStroke(linewidth=5.0, foreground="white")]
+    (desired,) = ax.plot(*path.T, color=style.PATH, lw=2.6, zorder=6, path_effects=halo)
     handles.append((desired, "desired path"))
     base = geo.joints[0, 0]
-    (marker,) = ax.plot([base[0]], [base[1]], [base[2]], "s", color="black", ms=7)
+    (marker,) = ax.plot([base[0]], [base[1]], [base[2]], "s", color="black", ms=7, zorder=8)
     handles.append((marker, "base"))
     center, half = _limits(geo)
     ax.set_xlim(center[0] - half, center[0] + half)
@@ -134,7 +227,12 @@ def _scene(ax: Any, geo: RunGeometry, view: tuple[float, float]) -> list[tuple[A
     return handles
 
 
-def _draw_run(ax: Any, geo: RunGeometry, view: tuple[float, float]) -> list[tuple[Any, str]]:
+def _draw_run(
+    ax: Any,
+    geo: RunGeometry,
+    view: tuple[float, float],
+    capsules: tuple[FloatArray, FloatArray, FloatArray] | None = None,
+) -> list[tuple[Any, str]]:
     from matplotlib import colormaps
     from matplotlib.colors import Normalize
 
@@ -145,21 +243,28 @@ def _draw_run(ax: Any, geo: RunGeometry, view: tuple[float, float]) -> list[tupl
     for i in indices[1:]:
         _draw_arm(ax, geo.joints[i], cmap(norm(i)), 1.2, 2.5)
     if len(indices) > 1:
-        proxy = ax.plot([], [], color=cmap(0.6))[0]
-        handles.append((proxy, every_kth_label(indices[1] - indices[0])))
+        swatch = tuple(ax.plot([], [], color=cmap(v), lw=2.5)[0] for v in (0.0, 0.35, 0.7, 1.0))
+        label = every_kth_label(indices[1] - indices[0]) + " (colour: pose index)"
+        handles.append((swatch, label))
     tips = geo.joints[:, -1]
-    (tool,) = ax.plot(*tips.T, color=TOOL_PATH, lw=1.6)
+    (tool,) = ax.plot(*tips.T, color=TOOL_PATH, lw=1.1, zorder=7)
     handles.append((tool, "tool path"))
     tight = geo.tightest_pose()
     if tight is not None:
-        line = _draw_arm(ax, geo.joints[tight], style.TIGHT, 2.2, 3.5)
+        if capsules is not None and capsules[2].size:
+            starts, ends, radii = capsules
+            _draw_capsules(ax, starts[tight], ends[tight], radii, style.TIGHT, 0.22)
+            proxy = ax.plot([], [], color=style.TIGHT, lw=7, alpha=0.3)[0]
+            handles.append((proxy, f"link capsules at pose {tight}"))
+        line = _draw_arm(ax, geo.joints[tight], style.TIGHT, 2.2, 3.5, zorder=4)
         label = f"smallest clearance: pose {tight}, {geo.clearance[tight] * 1e3:.1f} mm"
         handles.append((line, label))
-    handles.append((_draw_arm(ax, geo.joints[0], style.INITIAL, 2.8, 4.5), "initial (pose 0)"))
+    initial = _draw_arm(ax, geo.joints[0], style.INITIAL, 2.8, 4.5, zorder=5)
+    handles.append((initial, "initial (pose 0)"))
     unmet = np.flatnonzero(geo.unmet()) + 1
     if unmet.size:
         bad = tips[unmet]
-        (crosses,) = ax.plot(*bad.T, "x", color="red", ms=7, ls="")
+        (crosses,) = ax.plot(*bad.T, "x", color="red", ms=7, ls="", zorder=9)
         handles.append((crosses, f"pose not met ({unmet.size})"))
     return handles
 
@@ -173,15 +278,19 @@ def spatial_arm_figure(geo: RunGeometry) -> Figure:
     figure = new_figure(*FIGSIZE_IN, style.DPI)
     left = figure.add_axes((0.0, 0.12, 0.47, 0.8), projection="3d")
     right: Any = figure.add_axes((0.47, 0.12, 0.47, 0.8), projection="3d")
-    handles = _draw_run(left, geo, OBLIQUE_VIEW)
-    _draw_run(right, geo, TOP_VIEW)
+    capsules = link_capsules(geo)
+    handles = _draw_run(left, geo, OBLIQUE_VIEW, capsules)
+    _draw_run(right, geo, TOP_VIEW, capsules)
     left.set_title("oblique view", fontsize=9, y=0.98)
     right.set_title("seen from above", fontsize=9, y=0.98)
     right.set_zticks([])  # edge-on from above: z ticks would pile up in one corner
     right.set_zlabel("")
+    from matplotlib.legend_handler import HandlerTuple
+
     figure.legend(
         [h for h, _ in handles],
         [label for _, label in handles],
+        handler_map={tuple: HandlerTuple(ndivide=None, pad=0)},
         loc="lower center",
         ncol=4,
         fontsize=8,
@@ -196,21 +305,32 @@ def spatial_arm_figure(geo: RunGeometry) -> Figure:
 
 
 def spatial_motion_gif_bytes(geo: RunGeometry, max_frames: int = MAX_FRAMES) -> bytes:
-    """The 3-D animation as GIF bytes (oblique view, same frames as the planar GIF)."""
+    """The 3-D animation as GIF bytes (oblique view, same frames as the planar GIF).
+
+    Each frame shows the link capsules of its pose (the clearance is measured on them) and
+    the d0 shells; the frames are ``GIF_FIGSIZE_IN`` at ``GIF_DPI`` (480 px) with tick labels
+    of ``GIF_TICK_PT`` points, readable at that size.
+    """
     import mpl_toolkits.mplot3d  # noqa: F401
 
     require_pillow()  # a missing extra fails before anything is drawn
-    figure = new_figure(*GIF_FIGSIZE_IN, style.GIF_DPI)
-    ax = figure.add_axes((0.0, 0.0, 1.0, 0.92), projection="3d")
+    figure = new_figure(*GIF_FIGSIZE_IN, GIF_DPI)
+    ax = figure.add_axes((0.02, 0.02, 0.96, 0.9), projection="3d")
     _scene(ax, geo, OBLIQUE_VIEW)
+    ax.tick_params(labelsize=GIF_TICK_PT)
     ghost = geo.joints[0]
-    ax.plot(*ghost.T, color=style.INITIAL, lw=1.5, alpha=0.25, marker="o", ms=3)
-    trace: Any = ax.plot([], [], [], color=TOOL_PATH, lw=1.4)[0]
-    arm: Any = ax.plot([], [], [], color=style.INITIAL, lw=2.6, marker="o", ms=4)[0]
-    counter = figure.suptitle("", fontsize=9)
+    ax.plot(*ghost.T, color=style.INITIAL, lw=1.5, alpha=0.25, marker="o", ms=3, zorder=3)
+    trace: Any = ax.plot([], [], [], color=TOOL_PATH, lw=1.4, zorder=7)[0]
+    arm: Any = ax.plot([], [], [], color=style.INITIAL, lw=2.6, marker="o", ms=4, zorder=4)[0]
+    counter = figure.suptitle("", fontsize=GIF_TITLE_PT)
+    starts, ends, radii = link_capsules(geo)
     tips = geo.joints[:, -1]
     frames = []
+    shapes: list[Any] = []
     for i in frame_poses(geo.n_solved, max_frames):
+        for artist in shapes:
+            artist.remove()
+        shapes = _draw_capsules(ax, starts[i], ends[i], radii, GIF_CAPSULE, 0.3)
         arm.set_data_3d(*geo.joints[i].T)
         trace.set_data_3d(*tips[: i + 1].T)
         text = f"{geo.scenario.name}: pose {i} / {geo.scenario.n_poses}"
