@@ -185,3 +185,101 @@ def test_viewer_opens_offline_and_the_slider_moves_the_robot(
             assert browser.requests == [page.as_uri()], browser.requests
     finally:
         browser.close()
+
+
+TOY_URDF = """<?xml version="1.0"?>
+<robot name="toy">
+  <link name="base"/>
+  <link name="upper"><visual><origin xyz="0 0 0.15"/>
+    <geometry><box size="0.05 0.05 0.3"/></geometry></visual></link>
+  <link name="fore"><visual>
+    <geometry><mesh filename="package://toy/meshes/forearm.stl"/></geometry></visual></link>
+  <link name="wrist"><visual><geometry><sphere radius="0.03"/></geometry></visual></link>
+  <link name="tool">
+    <visual><geometry><mesh filename="missing.stl"/></geometry></visual>
+    <visual><origin xyz="0 0 0.01"/><geometry><box size="0.02 0.02 0.02"/></geometry></visual>
+  </link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="upper"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="upper"/><child link="fore"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="fore"/><child link="wrist"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="jt" type="fixed"><parent link="wrist"/><child link="tool"/>
+    <origin xyz="0 0 0.05"/></joint>
+</robot>
+"""
+
+TOY_SCENARIO = """name = "toy"
+[robot]
+kind = "urdf"
+file = "toy.urdf"
+base_link = "base"
+tip_link = "tool"
+initial_joints = [0.0, 0.5, 0.5]
+[path]
+kind = "circle"
+center = [0.3, 0.0, 0.5]
+normal = [1.0, 0.0, 0.0]
+radius = 0.05
+start_direction = [0.0, 0.0, 1.0]
+steps = 4
+tool_direction = [1.0, 0.0, 0.0]
+[tolerance]
+position = 0.001
+orientation_deg = 0.5
+[[obstacles]]
+kind = "sphere"
+center = [0.25, 0.18, 0.56]
+radius = 0.05
+[clearance]
+min_distance = 0.02
+link_radii = [0.04, 0.04, 0.03]
+"""
+
+
+def test_urdf_visuals_are_drawn_in_the_frames_they_move_with(tmp_path: Path) -> None:
+    """Boxes, spheres and STL meshes of <visual>, package:// resolved; a missing file counted."""
+    import base64
+
+    import trimesh
+
+    from redres.plots.data import geometry
+    from redres.scenario_file import load_scenario
+    from redres.viewer.scene import COLLISION, build_scene
+
+    (tmp_path / "meshes").mkdir()
+    cylinder = trimesh.creation.cylinder(radius=0.03, height=0.3, sections=12)
+    cylinder.apply_translation([0.0, 0.0, 0.15])
+    cylinder.export(tmp_path / "meshes" / "forearm.stl")
+    (tmp_path / "toy.urdf").write_text(TOY_URDF)
+    (tmp_path / "toy.toml").write_text(TOY_SCENARIO)
+    scenario = load_scenario(tmp_path / "toy.toml")
+    trajectory = np.array([[0.0, 0.5, 0.5], [0.3, 0.6, 0.4], [0.6, 0.7, 0.3]])
+    geo = geometry(scenario, trajectory)
+    scene = build_scene([("toy", geo)])
+    assert scene["visuals_missed"] == 1  # missing.stl
+    visuals = [p for p in scene["parts"] if p["group"] == "robot" and p["shape"] != "capsule"]
+    by_shape = {(p["shape"], p["frame"]): p for p in visuals if p["shape"] != "sphere"}
+    upper, mesh, tool = by_shape[("box", 1)], by_shape[("mesh", 2)], by_shape[("box", 3)]
+    vertices = np.frombuffer(base64.b64decode(mesh["vertices"]), dtype="<f4").reshape(-1, 3)
+    faces = np.frombuffer(base64.b64decode(mesh["faces"]), dtype="<u4").reshape(-1, 3)
+    stored = trimesh.load(tmp_path / "meshes" / "forearm.stl", force="mesh")
+    assert faces.shape[0] == mesh["n_faces"] == len(cylinder.faces)
+    np.testing.assert_allclose(vertices, stored.vertices, atol=1e-5)
+    np.testing.assert_array_equal(faces, stored.faces)
+    frames = np.array(scene["runs"][0]["frames"])
+    for i in range(trajectory.shape[0]):
+        # The upper arm's box sits half-way between joints 1 and 2 at every pose.
+        centre = (homogeneous(frames[i, 1]) @ np.array(upper["local"]).reshape(4, 4))[:3, 3]
+        np.testing.assert_allclose(centre, (geo.joints[i, 1] + geo.joints[i, 2]) / 2, atol=1e-4)
+        # The tool's box: the fixed joint's 5 cm plus its own 1 cm beyond joint 3.
+        placed = homogeneous(frames[i, 3]) @ np.array(tool["local"]).reshape(4, 4)
+        rotation = homogeneous(frames[i, 3])[:3, :3]
+        expected = geo.joints[i, 3] + rotation @ np.array([0.0, 0.0, 0.06])
+        np.testing.assert_allclose(placed[:3, 3], expected, atol=1e-4)
+    capsules = [p for p in scene["parts"] if p["group"] == "collision" and p["shape"] == "capsule"]
+    assert capsules and all(tuple(p["color"]) == COLLISION for p in capsules)  # an overlay now

@@ -31,6 +31,7 @@ import numpy as np
 from redres.plots.data import RunGeometry
 from redres.robots.base import FloatArray
 from redres.spatial.scenario import SpatialScenario
+from redres.viewer.visuals import visual_parts
 
 DIGITS = 5
 """Decimals kept [m] or [-]: 10 µm, far below what a screen shows."""
@@ -159,11 +160,15 @@ def spatial_frames(geo: RunGeometry) -> tuple[FloatArray, Any]:
     return np.concatenate([rot, pos[..., None]], axis=-1), problem
 
 
-def spatial_parts(geo: RunGeometry, problem: Any) -> list[dict[str, Any]]:
+def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]], int]:
     """The problem's capsules as the robot (its collision geometry), obstacles and d0 shells.
 
-    The robot is drawn with the shapes the run was checked with; a capsule of zero radius (a
-    control point) as a small sphere.
+    The robot is drawn with the URDF's visuals where it has them (:mod:`redres.viewer.visuals`)
+    and the capsules the run was checked with as a translucent overlay, else with the capsules
+    alone; a capsule of zero radius (a control point) as a small sphere.
+
+    Returns:
+        The parts, and how many visuals could not be drawn (a mesh file not found or read).
     """
     from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, SphereObstacle
 
@@ -180,6 +185,11 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> list[dict[str, Any]]:
     for frame, a, b in rods:
         if np.linalg.norm(b - a) > 1e-9:
             parts.append(_capsule(frame, a, b, 0.8 * dot, color=JOINT, group="robot"))
+    # The URDF's own look where it has one; the capsules are then a translucent overlay.
+    urdf_path = geo.scenario.robot.urdf_path  # type: ignore[attr-defined]
+    visuals, missed = visual_parts(urdf_path, chain, ROBOT)
+    parts.extend(visuals)
+    capsule_color = COLLISION if visuals else ROBOT
     for k in range(links.size):
         frame, radius = int(links[k]), float(problem.capsule_radii[k])
         a, b = problem.capsule_starts[k], problem.capsule_ends[k]
@@ -187,7 +197,7 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> list[dict[str, Any]]:
             local = _place(np.eye(3), a)
             parts.append(_part("sphere", frame, local, CONTROL, "collision", radius=dot))
         else:
-            parts.append(_capsule(frame, a, b, radius, color=ROBOT, group="collision"))
+            parts.append(_capsule(frame, a, b, radius, color=capsule_color, group="collision"))
     for frame in range(geo.joints.shape[1] - 1):  # the joints, where the capsules meet
         local = _place(np.eye(3), np.zeros(3))
         parts.append(_part("sphere", frame, local, JOINT, "robot", radius=1.5 * dot))
@@ -211,7 +221,7 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> list[dict[str, Any]]:
             parts.append(_part("box", -1, local, OBSTACLE, "obstacle", size=size))
             if d0 > 0:  # the box grown by d0 on every side (the true shell has rounded edges)
                 parts.append(_part("box", -1, local, SHELL, "shell", size=size + 2 * d0))
-    return parts
+    return parts, missed
 
 
 # -- the scene -----------------------------------------------------------------------------------
@@ -253,10 +263,10 @@ def build_scene(runs: list[tuple[str, RunGeometry]]) -> dict[str, Any]:
     label, first = runs[0]
     if isinstance(first.scenario, SpatialScenario):
         _, problem = spatial_frames(first)
-        parts = spatial_parts(first, problem)
+        parts, missed = spatial_parts(first, problem)
         planar = False
     else:
-        parts = planar_parts(first)
+        parts, missed = planar_parts(first), 0
         planar = True
     targets = np.asarray(first.scenario.targets, dtype=float)
     desired = targets[:, :3] if not planar else np.column_stack([targets[:, :2], 0 * targets[:, 0]])
@@ -269,6 +279,7 @@ def build_scene(runs: list[tuple[str, RunGeometry]]) -> dict[str, Any]:
         "desired": _r(desired),
         "runs": [run_entry(geo, name) for name, geo in runs],
         "clearance_kind": clearance_kind(first),
+        "visuals_missed": missed,
     }
 
 

@@ -107,8 +107,26 @@
     }
     return buffers(pos, nrm, idx);
   }
+  // A triangle mesh from base64 little-endian float32 vertices and uint32 faces, drawn
+  // unindexed with one normal per face (no index-size limit, facets as in the file).
+  function decode(text, Kind) {
+    const bytes = Uint8Array.from(atob(text), (c) => c.charCodeAt(0));
+    return new Kind(bytes.buffer);
+  }
+  function triangles(part) {
+    const v = decode(part.vertices, Float32Array), f = decode(part.faces, Uint32Array);
+    const pos = new Float32Array(f.length * 3), nrm = new Float32Array(f.length * 3);
+    for (let t = 0; t < f.length; t += 3) {
+      const p = [0, 1, 2].map((k) => [v[3 * f[t + k]], v[3 * f[t + k] + 1], v[3 * f[t + k] + 2]]);
+      const n = norm(cross(sub(p[1], p[0]), sub(p[2], p[0])));
+      for (let k = 0; k < 3; k++) { pos.set(p[k], 3 * (t + k)); nrm.set(n, 3 * (t + k)); }
+    }
+    const make = (data) => { const b = gl.createBuffer(); gl.bindBuffer(gl.ARRAY_BUFFER, b); gl.bufferData(gl.ARRAY_BUFFER, data, gl.STATIC_DRAW); return b; };
+    return { p: make(pos), n: make(nrm), count: f.length, arrays: true };
+  }
   function meshOf(part) {
     switch (part.shape) {
+      case "mesh": return triangles(part);
       case "sphere": return sphere(part.radius);
       case "capsule": return capsule(part.radius, part.length);
       case "cylinder": return cylinder(part.radius, part.height);
@@ -250,8 +268,9 @@
     gl.bindBuffer(gl.ARRAY_BUFFER, m.n);
     gl.enableVertexAttribArray(loc.n);
     gl.vertexAttribPointer(loc.n, 3, gl.FLOAT, false, 0, 0);
-    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, m.i);
     const n = count === undefined ? m.count : Math.min(m.count, count);
+    if (m.arrays) { gl.drawArrays(gl.TRIANGLES, 0, n); return; }
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, m.i);
     if (n > 0) gl.drawElements(gl.TRIANGLES, n, gl.UNSIGNED_SHORT, 0);
   }
 
@@ -273,7 +292,8 @@
     if (i === run.poses && run.poses < S.n_poses) text += ` \u2014 the run stopped here`;
     status.textContent = text;
     status.className = run.unmet[i] ? "bad" : "";
-    document.getElementById("title").textContent = run.title;
+    const missed = S.visuals_missed ? ` (${S.visuals_missed} URDF visual(s) could not be read)` : "";
+    document.getElementById("title").textContent = run.title + missed;
   }
   function setPose(i) {
     state.pose = Math.max(0, Math.min(runs[state.run].poses, i | 0));
