@@ -157,7 +157,12 @@
       idx.push(base, base + 1, base + 2, base, base + 2, base + 3); // ends closed
       idx.push(base + 4, base + 5, base + 6, base + 4, base + 6, base + 7);
     }
-    return buffers(pos, nrm, idx);
+    if (pos.length / 3 <= 65535) return buffers(pos, nrm, idx);
+    // A path of more than 8191 segments: 16-bit indices would wrap, so draw it unindexed.
+    const fp = new Float32Array(idx.length * 3), fn = new Float32Array(idx.length * 3);
+    idx.forEach((k, i) => { fp.set(pos.slice(3 * k, 3 * k + 3), 3 * i); fn.set(nrm.slice(3 * k, 3 * k + 3), 3 * i); });
+    const make = (data) => { const b = gl.createBuffer(); gl.bindBuffer(gl.ARRAY_BUFFER, b); gl.bufferData(gl.ARRAY_BUFFER, data, gl.STATIC_DRAW); return b; };
+    return { p: make(fp), n: make(fn), count: idx.length, arrays: true };
   }
   // -- 4x4 matrices, column-major as WebGL wants them --------------------------------------------
   function mul(a, b) {
