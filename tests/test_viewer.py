@@ -152,17 +152,24 @@ def robot_pixels(browser: Browser) -> np.ndarray:
 
 @needs_chromium
 def test_viewer_opens_offline_and_the_slider_moves_the_robot(
-    planar_run: Path, spatial_run: Path
+    planar_run: Path, spatial_run: Path, toy_run
 ) -> None:
     from PIL import Image
 
-    pages = [write_viewer(planar_run), write_viewer(spatial_run)]
+    from redres.viewer.page import viewer_page
+    from redres.viewer.scene import build_scene
+
+    root, toy = toy_run
+    (root / "viewer.html").write_text(viewer_page(build_scene([("toy", toy)])), encoding="utf-8")
+    # A planar arm, the Panda (capsules) and a URDF with visual meshes.
+    pages = [write_viewer(planar_run), write_viewer(spatial_run), root / "viewer.html"]
     browser = Browser(width=800, height=600)
     try:
         for page in pages:
             browser.requests.clear()
             browser.open(page.as_uri())
             assert browser.evaluate("!!document.getElementById('view').getContext('webgl')")
+            assert browser.evaluate("typeof window.redresViewer") == "object"  # script ran
             picture = Image.open(io.BytesIO(browser.screenshot())).convert("RGB")
             pixels = np.asarray(picture, dtype=int)
             assert pixels.shape == (600, 800, 3)
@@ -241,25 +248,36 @@ link_radii = [0.04, 0.04, 0.03]
 """
 
 
-def test_urdf_visuals_are_drawn_in_the_frames_they_move_with(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def toy_run(tmp_path_factory: pytest.TempPathFactory):
+    """A 3-joint URDF arm with box, sphere and STL visuals (one mesh file missing), 3 poses."""
+    import trimesh
+
+    from redres.plots.data import geometry
+    from redres.scenario_file import load_scenario
+
+    root = tmp_path_factory.mktemp("toy")
+    (root / "meshes").mkdir()
+    cylinder = trimesh.creation.cylinder(radius=0.03, height=0.3, sections=12)
+    cylinder.apply_translation([0.0, 0.0, 0.15])
+    cylinder.export(root / "meshes" / "forearm.stl")
+    (root / "toy.urdf").write_text(TOY_URDF)
+    (root / "toy.toml").write_text(TOY_SCENARIO)
+    scenario = load_scenario(root / "toy.toml")
+    trajectory = np.array([[0.0, 0.5, 0.5], [0.3, 0.6, 0.4], [0.6, 0.7, 0.3]])
+    return root, geometry(scenario, trajectory)
+
+
+def test_urdf_visuals_are_drawn_in_the_frames_they_move_with(toy_run) -> None:
     """Boxes, spheres and STL meshes of <visual>, package:// resolved; a missing file counted."""
     import base64
 
     import trimesh
 
-    from redres.plots.data import geometry
-    from redres.scenario_file import load_scenario
     from redres.viewer.scene import COLLISION, build_scene
 
-    (tmp_path / "meshes").mkdir()
-    cylinder = trimesh.creation.cylinder(radius=0.03, height=0.3, sections=12)
-    cylinder.apply_translation([0.0, 0.0, 0.15])
-    cylinder.export(tmp_path / "meshes" / "forearm.stl")
-    (tmp_path / "toy.urdf").write_text(TOY_URDF)
-    (tmp_path / "toy.toml").write_text(TOY_SCENARIO)
-    scenario = load_scenario(tmp_path / "toy.toml")
-    trajectory = np.array([[0.0, 0.5, 0.5], [0.3, 0.6, 0.4], [0.6, 0.7, 0.3]])
-    geo = geometry(scenario, trajectory)
+    root, geo = toy_run
+    trajectory = geo.trajectory
     scene = build_scene([("toy", geo)])
     assert scene["visuals_missed"] == 1  # missing.stl
     visuals = [p for p in scene["parts"] if p["group"] == "robot" and p["shape"] != "capsule"]
@@ -267,8 +285,8 @@ def test_urdf_visuals_are_drawn_in_the_frames_they_move_with(tmp_path: Path) -> 
     upper, mesh, tool = by_shape[("box", 1)], by_shape[("mesh", 2)], by_shape[("box", 3)]
     vertices = np.frombuffer(base64.b64decode(mesh["vertices"]), dtype="<f4").reshape(-1, 3)
     faces = np.frombuffer(base64.b64decode(mesh["faces"]), dtype="<u4").reshape(-1, 3)
-    stored = trimesh.load(tmp_path / "meshes" / "forearm.stl", force="mesh")
-    assert faces.shape[0] == mesh["n_faces"] == len(cylinder.faces)
+    stored = trimesh.load(root / "meshes" / "forearm.stl", force="mesh")
+    assert faces.shape[0] == mesh["n_faces"] == 4 * 12  # sides, and the two end caps
     np.testing.assert_allclose(vertices, stored.vertices, atol=1e-5)
     np.testing.assert_array_equal(faces, stored.faces)
     frames = np.array(scene["runs"][0]["frames"])
@@ -283,3 +301,18 @@ def test_urdf_visuals_are_drawn_in_the_frames_they_move_with(tmp_path: Path) -> 
         np.testing.assert_allclose(placed[:3, 3], expected, atol=1e-4)
     capsules = [p for p in scene["parts"] if p["group"] == "collision" and p["shape"] == "capsule"]
     assert capsules and all(tuple(p["color"]) == COLLISION for p in capsules)  # an overlay now
+
+
+def test_an_obstacle_kind_the_page_cannot_draw_is_named(spatial_run: Path) -> None:
+    import dataclasses
+    from types import SimpleNamespace
+
+    from redres.viewer.scene import spatial_frames, spatial_parts
+
+    geo = load_geometry(spatial_run)
+    _, problem = spatial_frames(geo)
+    odd = SimpleNamespace(kind="halfspace", normal=(0.0, 0.0, 1.0), offset=0.0)
+    problem = dataclasses.replace(problem, obstacles=(*problem.obstacles, odd))
+    parts, missed, not_drawn = spatial_parts(geo, problem)
+    assert not_drawn == ["halfspace"] and missed == 0
+    assert [p["shape"] for p in parts if p["group"] == "obstacle"] == ["sphere"]

@@ -160,7 +160,7 @@ def spatial_frames(geo: RunGeometry) -> tuple[FloatArray, Any]:
     return np.concatenate([rot, pos[..., None]], axis=-1), problem
 
 
-def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]], int]:
+def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]], int, list[str]]:
     """The problem's capsules as the robot (its collision geometry), obstacles and d0 shells.
 
     The robot is drawn with the URDF's visuals where it has them (:mod:`redres.viewer.visuals`)
@@ -168,7 +168,8 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]],
     alone; a capsule of zero radius (a control point) as a small sphere.
 
     Returns:
-        The parts, and how many visuals could not be drawn (a mesh file not found or read).
+        The parts, how many visuals could not be drawn (a mesh file not found or read), and
+        the kinds of the obstacles that are not drawn (not a sphere, capsule or box).
     """
     from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, SphereObstacle
 
@@ -203,6 +204,7 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]],
         parts.append(_part("sphere", frame, local, JOINT, "robot", radius=1.5 * dot))
     d0 = geo.d0
     eye = np.eye(3)
+    missed_obstacles: list[str] = []
     for obstacle in problem.obstacles:
         if isinstance(obstacle, SphereObstacle):
             local = _place(eye, np.array(obstacle.center))
@@ -221,7 +223,9 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]],
             parts.append(_part("box", -1, local, OBSTACLE, "obstacle", size=size))
             if d0 > 0:  # the box grown by d0 on every side (the true shell has rounded edges)
                 parts.append(_part("box", -1, local, SHELL, "shell", size=size + 2 * d0))
-    return parts, missed
+        else:  # a kind this page does not know yet: said in the page, not drawn wrong
+            missed_obstacles.append(str(getattr(obstacle, "kind", type(obstacle).__name__)))
+    return parts, missed, missed_obstacles
 
 
 # -- the scene -----------------------------------------------------------------------------------
@@ -263,10 +267,10 @@ def build_scene(runs: list[tuple[str, RunGeometry]]) -> dict[str, Any]:
     label, first = runs[0]
     if isinstance(first.scenario, SpatialScenario):
         _, problem = spatial_frames(first)
-        parts, missed = spatial_parts(first, problem)
+        parts, missed, not_drawn = spatial_parts(first, problem)
         planar = False
     else:
-        parts, missed = planar_parts(first), 0
+        parts, missed, not_drawn = planar_parts(first), 0, []
         planar = True
     targets = np.asarray(first.scenario.targets, dtype=float)
     desired = targets[:, :3] if not planar else np.column_stack([targets[:, :2], 0 * targets[:, 0]])
@@ -280,6 +284,7 @@ def build_scene(runs: list[tuple[str, RunGeometry]]) -> dict[str, Any]:
         "runs": [run_entry(geo, name) for name, geo in runs],
         "clearance_kind": clearance_kind(first),
         "visuals_missed": missed,
+        "obstacles_not_drawn": not_drawn,
     }
 
 
