@@ -91,6 +91,8 @@ def test_compare_report_has_the_table_and_each_method(run_dir: Path, tmp_path: P
     alts = [alt for _, _, alt in DATA_URI.findall(page)]
     assert alts == ["compare.png"] + ["arm.png", "joints.png", "clearance.png"] * 2
     assert "<h2>other</h2>" in page and "<h2>pattern_search</h2>" in page
+    assert page.count('<iframe class="viewer" title="viewer.html"') == 1  # every method in one
+    assert (compare / "viewer.html").is_file()
 
 
 @pytest.mark.parametrize("source", ["compare.json", "compare.csv"])

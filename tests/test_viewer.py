@@ -90,9 +90,12 @@ def test_spatial_frames_are_the_chain_frames(spatial_run: Path) -> None:
     assert "link_clearance" not in run
 
 
-def test_the_page_is_one_offline_file_and_deterministic(planar_run: Path, tmp_path: Path) -> None:
+def test_the_page_is_one_offline_file_and_deterministic(
+    planar_run: Path, spatial_run: Path
+) -> None:
     page = write_viewer(planar_run).read_text(encoding="utf-8")
     assert page == viewer_html(planar_run)  # same trajectory, same bytes
+    assert viewer_html(spatial_run) == viewer_html(spatial_run)
     assert not re.search(r"https?:|//cdn|\bimport\b|fetch\(|XMLHttpRequest", page)
     assert not re.search(r"\b(?:src|href)=", page)
     assert len(page.encode()) < 300_000
