@@ -382,10 +382,15 @@ def test_comparison_table_drops_empty_columns_and_the_usual_folders(
 @needs_plots
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="no /usr/bin/chromium to lay the page out")
 def test_compare_report_table_fits_a_1200_px_page(run_dir: Path, tmp_path: Path) -> None:
+    from redres.report import _document, comparison_table
+
     from .cdp import Browser
 
+    # The table in a page of the report's own making (its CSS, the compare page's width),
+    # without the pictures: they take time to draw and do not change the table's layout.
     compare = wide_comparison(tmp_path, run_dir)
-    page = write_report(compare)
+    page = tmp_path / "table.html"
+    page.write_text(_document("table", [comparison_table(compare)], wide=True), encoding="utf-8")
     browser = Browser(width=1200, height=900)
     try:
         browser.open(page.as_uri())

@@ -139,26 +139,22 @@ needs_chromium = pytest.mark.skipif(
 )
 
 
-def robot_pixels(browser: Browser) -> np.ndarray:
-    """Pixels that change when the robot (and its collision shapes) are hidden: the robot."""
+def shot(browser: Browser) -> np.ndarray:
     from PIL import Image
 
-    def shot() -> np.ndarray:
-        return np.asarray(Image.open(io.BytesIO(browser.screenshot())).convert("RGB"), dtype=int)
+    return np.asarray(Image.open(io.BytesIO(browser.screenshot())).convert("RGB"), dtype=int)
 
-    shown = shot()
-    browser.evaluate("redresViewer.toggle('robot', false); redresViewer.toggle('collision', false)")
-    hidden = shot()
-    browser.evaluate("redresViewer.toggle('robot', true); redresViewer.toggle('collision', true)")
-    return np.any(np.abs(shown - hidden) > 24, axis=-1)
+
+def robot_off(browser: Browser, off: bool) -> None:
+    """Hide (or show) the robot and its collision shapes."""
+    on = "false" if off else "true"
+    browser.evaluate(f"redresViewer.toggle('robot', {on}); redresViewer.toggle('collision', {on})")
 
 
 @needs_chromium
 def test_viewer_opens_offline_and_the_slider_moves_the_robot(
     planar_run: Path, spatial_run: Path, toy_run
 ) -> None:
-    from PIL import Image
-
     from redres.viewer.page import viewer_page
     from redres.viewer.scene import build_scene
 
@@ -173,12 +169,18 @@ def test_viewer_opens_offline_and_the_slider_moves_the_robot(
             browser.open(page.as_uri())
             assert browser.evaluate("!!document.getElementById('view').getContext('webgl')")
             assert browser.evaluate("typeof window.redresViewer") == "object"  # script ran
-            picture = Image.open(io.BytesIO(browser.screenshot())).convert("RGB")
-            pixels = np.asarray(picture, dtype=int)
-            assert pixels.shape == (600, 800, 3)
-            assert np.mean(np.any(pixels < 235, axis=-1)) > 0.02  # not blank
-            at_end = robot_pixels(browser)
-            assert at_end.sum() > 1500, at_end.sum()  # the robot is drawn, and large
+            at_end = shot(browser)
+            assert at_end.shape == (600, 800, 3)
+            assert np.mean(np.any(at_end < 235, axis=-1)) > 0.02  # not blank
+            # The robot's pixels: those that change when it is hidden (the tool path, drawn up
+            # to the pose shown, is hidden in every shot so that it does not count).
+            browser.evaluate("redresViewer.toggle('paths', false)")
+            at_end = shot(browser)
+            robot_off(browser, True)
+            without = shot(browser)
+            robot_off(browser, False)
+            robot_at_end = np.any(np.abs(at_end - without) > 24, axis=-1)
+            assert robot_at_end.sum() > 1500, robot_at_end.sum()  # drawn, and large
             # Move the slider as a user does: set its value and fire its input event.
             browser.evaluate(
                 "(() => { const s = document.getElementById('pose'); s.value = '0';"
@@ -187,9 +189,9 @@ def test_viewer_opens_offline_and_the_slider_moves_the_robot(
             assert browser.evaluate("redresViewer.state.pose") == 0
             status = browser.evaluate("document.getElementById('status').textContent")
             assert status.startswith("pose 0 /"), status
-            at_start = robot_pixels(browser)
-            assert at_start.sum() > 1500
-            moved = np.mean(at_start != at_end)
+            robot_at_start = np.any(np.abs(shot(browser) - without) > 24, axis=-1)
+            assert robot_at_start.sum() > 1500
+            moved = np.mean(robot_at_start != robot_at_end)
             assert moved > 0.002, moved  # the robot is elsewhere at pose 0
             # Nothing but the page itself was asked for.
             assert browser.requests == [page.as_uri()], browser.requests

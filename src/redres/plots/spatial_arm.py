@@ -153,8 +153,10 @@ def link_capsules(geo: RunGeometry) -> tuple[FloatArray, FloatArray, FloatArray]
     return starts[:, keep], ends[:, keep], radii[keep]
 
 
-def _tube(a: FloatArray, b: FloatArray, radius: float, sides: int = 14) -> FloatArray:
-    """Surface points ``(2 + 2 * 5, sides + 1, 3)`` of a capsule: a cylinder with half-sphere
+def _tube(
+    a: FloatArray, b: FloatArray, radius: float, sides: int = 14, rows: int = 5
+) -> FloatArray:
+    """Surface points ``(2 * rows, sides + 1, 3)`` of a capsule: a cylinder with half-sphere
     ends of ``radius`` [m] around the segment ``a``-``b``."""
     axis = b - a
     length = float(np.linalg.norm(axis))
@@ -165,21 +167,30 @@ def _tube(a: FloatArray, b: FloatArray, radius: float, sides: int = 14) -> Float
     y = np.cross(z, x)
     u = np.linspace(0.0, 2 * np.pi, sides + 1)
     ring = np.cos(u)[:, None] * x + np.sin(u)[:, None] * y  # (sides + 1, 3)
-    rows = []
-    for t in np.linspace(-np.pi / 2, 0.0, 5):  # the cap at a, then the cap at b
-        rows.append(a + radius * (np.cos(t) * ring + np.sin(t) * z))
-    for t in np.linspace(0.0, np.pi / 2, 5):
-        rows.append(b + radius * (np.cos(t) * ring + np.sin(t) * z))
-    return np.array(rows)
+    surface = []
+    for t in np.linspace(-np.pi / 2, 0.0, rows):  # the cap at a, then the cap at b
+        surface.append(a + radius * (np.cos(t) * ring + np.sin(t) * z))
+    for t in np.linspace(0.0, np.pi / 2, rows):
+        surface.append(b + radius * (np.cos(t) * ring + np.sin(t) * z))
+    return np.array(surface)
 
 
 def _draw_capsules(
-    ax: Any, starts: FloatArray, ends: FloatArray, radii: FloatArray, color: Any, alpha: float
+    ax: Any,
+    starts: FloatArray,
+    ends: FloatArray,
+    radii: FloatArray,
+    color: Any,
+    alpha: float,
+    coarse: bool = False,
 ) -> list[Any]:
-    """The capsules of one pose as translucent surfaces; returns the artists (to remove)."""
+    """The capsules of one pose as translucent surfaces; returns the artists (to remove).
+
+    ``coarse``: fewer facets (the animation's small frames, drawn once per frame).
+    """
     artists = []
     for a, b, radius in zip(starts, ends, radii, strict=True):
-        xyz = _tube(a, b, float(radius))
+        xyz = _tube(a, b, float(radius), *((10, 3) if coarse else (14, 5)))
         artists.append(
             ax.plot_surface(
                 xyz[..., 0],
@@ -330,7 +341,7 @@ def spatial_motion_gif_bytes(geo: RunGeometry, max_frames: int = MAX_FRAMES) -> 
     for i in frame_poses(geo.n_solved, max_frames):
         for artist in shapes:
             artist.remove()
-        shapes = _draw_capsules(ax, starts[i], ends[i], radii, GIF_CAPSULE, 0.3)
+        shapes = _draw_capsules(ax, starts[i], ends[i], radii, GIF_CAPSULE, 0.3, coarse=True)
         arm.set_data_3d(*geo.joints[i].T)
         trace.set_data_3d(*tips[: i + 1].T)
         text = f"{geo.scenario.name}: pose {i} / {geo.scenario.n_poses}"
