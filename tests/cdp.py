@@ -12,6 +12,7 @@ import contextlib
 import fcntl
 import json
 import os
+import select
 import shutil
 import subprocess
 import tempfile
@@ -66,6 +67,13 @@ class Browser:
         self._next_id = 0
         self.events: list[dict[str, Any]] = []
         self.requests: list[str] = []
+        try:
+            self._start(width, height)
+        except BaseException:
+            self.close()  # no chromium left behind when it cannot be driven
+            raise
+
+    def _start(self, width: int, height: int) -> None:
         target = self.send("Target.createTarget", {"url": "about:blank"})["targetId"]
         attached = self.send("Target.attachToTarget", {"targetId": target, "flatten": True})
         self.session = attached["sessionId"]
@@ -85,7 +93,8 @@ class Browser:
     def _message(self, timeout_s: float) -> dict[str, Any]:
         deadline = time.monotonic() + timeout_s
         while b"\0" not in self._buffer:
-            if time.monotonic() > deadline:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not select.select([self._read], [], [], remaining)[0]:
                 raise TimeoutError("chromium did not answer")
             chunk = os.read(self._read, 1 << 20)
             if not chunk:
