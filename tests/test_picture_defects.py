@@ -287,3 +287,14 @@ def test_a_method_that_stopped_ends_in_a_cross(run_dir: Path) -> None:
     assert list(crosses[0].get_xdata()) == [6]
     assert crosses[0].get_label() == "method stopped here"
     assert [ln.get_marker() for ln in figure.axes[1].get_lines()].count("X") == 1
+
+
+def test_the_animation_says_what_its_clearance_is_measured_on(run_dir: Path) -> None:
+    from redres.plots.motion import motion_figure
+
+    geo = load_geometry(run_dir)
+    figure, show_pose = motion_figure(geo)
+    show_pose(3)
+    title = figure.axes[0].get_title()
+    assert title.startswith("paper-circle: pose 3 / 10, clearance ")
+    assert title.endswith(f"(control points; whole links {geo.link_clearance[3] * 1e3:.1f} mm)")

@@ -62,7 +62,19 @@ def motion_figure(geo: RunGeometry) -> tuple[Figure, Callable[[int], None]]:
     (arm,) = ax.plot([], [], color=style.INITIAL, lw=2.6, marker="o", ms=5, zorder=7)
     (points,) = ax.plot([], [], linestyle="", marker="D", ms=4.5, color=style.CONTROL, zorder=8)
     n_total = geo.scenario.n_poses
-    counter = ax.set_title(f"{geo.scenario.name}: pose {n_total} / {n_total}", fontsize=10)
+    links = geo.link_clearance if geo.points_only else None
+
+    def caption(i: int) -> str:
+        text = f"{geo.scenario.name}: pose {i} / {n_total}"
+        if np.isfinite(geo.clearance[i]):
+            text += f", clearance {geo.clearance[i] * 1e3:.1f} mm"
+        if links is not None:  # what the control points leave unchecked
+            text += f"\n(control points; whole links {links[i] * 1e3:.1f} mm)"
+        return text
+
+    # The longest caption sets the layout (negative, three-digit clearances are widest).
+    widest = max((caption(i) for i in range(geo.n_solved + 1)), key=len)
+    counter = ax.set_title(widest, fontsize=10)
     # Laid out once, around the widest tick labels, the axis labels and the counter: every
     # frame has the same layout and nothing is clipped (tick label widths depend on the data).
     figure.tight_layout(pad=0.4)
@@ -73,10 +85,7 @@ def motion_figure(geo: RunGeometry) -> tuple[Figure, Callable[[int], None]]:
         trace.set_data(tips[: i + 1, 0], tips[: i + 1, 1])
         cps = geo.control_points[i]
         points.set_data(cps[:, 0], cps[:, 1])
-        text = f"{geo.scenario.name}: pose {i} / {n_total}"
-        if np.isfinite(geo.clearance[i]):
-            text += f", clearance {geo.clearance[i] * 1e3:.1f} mm"
-        counter.set_text(text)
+        counter.set_text(caption(i))
 
     return figure, show_pose
 
