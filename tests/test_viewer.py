@@ -321,3 +321,47 @@ def test_an_obstacle_kind_the_page_cannot_draw_is_named(spatial_run: Path) -> No
     parts, missed, not_drawn = spatial_parts(geo, problem)
     assert not_drawn == ["halfspace"] and missed == 0
     assert [p["shape"] for p in parts if p["group"] == "obstacle"] == ["sphere"]
+
+
+class Square:
+    """A stand-in for a polygon obstacle: what the pictures ask of shapes other than circles."""
+
+    kind = "polygon"
+
+    def __init__(self, center: tuple[float, float], half: float) -> None:
+        self.c, self.h = np.array(center), half
+
+    def outline(self, offset: float = 0.0) -> np.ndarray:
+        h = self.h + offset  # (the true grown square has rounded corners; enough here)
+        return self.c + np.array([[-h, -h], [h, -h], [h, h], [-h, h], [-h, -h]])
+
+    def segment_clearance(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        t = np.linspace(0.0, 1.0, 2001)
+        points = start[..., None, :] + t[:, None] * (end - start)[..., None, :]
+        outside = np.maximum(np.abs(points - self.c) - self.h, 0.0)
+        return np.min(np.linalg.norm(outside, axis=-1), axis=-1)  # points outside only
+
+
+def test_a_polygon_obstacle_is_an_extruded_outline_and_counts_for_the_links(
+    planar_run: Path,
+) -> None:
+    import base64
+    import dataclasses
+
+    from redres.viewer.scene import planar_parts
+
+    geo = load_geometry(planar_run)
+    square = Square((0.2, 0.0), 0.03)
+    scenario = dataclasses.replace(geo.scenario, obstacles=(square,))
+    joints = geo.joints
+    np.testing.assert_allclose(
+        link_clearances(joints, (square,)),
+        np.stack([square.segment_clearance(joints[:, k], joints[:, k + 1]) for k in range(4)], 1),
+    )
+    parts = planar_parts(dataclasses.replace(geo, scenario=scenario))
+    (body,) = [p for p in parts if p["group"] == "obstacle"]
+    (shell,) = [p for p in parts if p["group"] == "shell"]
+    assert body["shape"] == shell["shape"] == "mesh"
+    assert body["n_faces"] == 2 * 4 + 2 * 2  # four sides, two caps of two triangles
+    corners = np.frombuffer(base64.b64decode(shell["vertices"]), dtype="<f4").reshape(-1, 3)
+    np.testing.assert_allclose(np.max(corners[:, :2], axis=0), [0.245, 0.045], atol=1e-6)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 
@@ -37,7 +37,8 @@ def link_clearances(joints: FloatArray, obstacles: Sequence[Circle]) -> FloatArr
 
     Args:
         joints: base, joint and tool-tip positions ``(k + 1, n + 1, 2)`` [m] of every pose.
-        obstacles: circles, each with ``center`` ``(x, y)`` [m] and ``radius`` [m].
+        obstacles: circles, each with ``center`` ``(x, y)`` [m] and ``radius`` [m] (the closed
+            form above); any other shape by its ``segment_clearance(a, b)`` ``(...)`` [m].
 
     Returns:
         ``(k + 1, n)``; ``inf`` everywhere when there is no obstacle.
@@ -47,6 +48,10 @@ def link_clearances(joints: FloatArray, obstacles: Sequence[Circle]) -> FloatArr
     ab = b - a
     length2 = np.maximum(np.sum(ab * ab, axis=-1), 1e-300)
     for obstacle in obstacles:
+        if not (hasattr(obstacle, "center") and hasattr(obstacle, "radius")):
+            # Another shape (a polygon): its own segment clearance, the one it declares.
+            best = np.minimum(best, cast(Any, obstacle).segment_clearance(a, b))
+            continue
         center = np.asarray(obstacle.center, dtype=np.float64)
         t = np.clip(np.sum((center - a) * ab, axis=-1) / length2, 0.0, 1.0)
         gap = np.linalg.norm(a + t[..., None] * ab - center, axis=-1)

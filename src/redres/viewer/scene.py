@@ -24,7 +24,7 @@ the same trajectory always gives the same text.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -134,6 +134,13 @@ def planar_parts(geo: RunGeometry) -> list[dict[str, Any]]:
     height = 4.0 * width
     has_clearance = bool(geo.control_points.shape[1] or geo.scenario.clearance.links)
     for obstacle in geo.scenario.obstacles:
+        if not (hasattr(obstacle, "center") and hasattr(obstacle, "radius")):
+            # Any other shape through its outline (a closed polyline, grown by an offset).
+            outline = cast(Any, obstacle).outline
+            parts.append(_prism(outline(0.0), height, OBSTACLE, "obstacle"))
+            if has_clearance and geo.d0 > 0:
+                parts.append(_prism(outline(geo.d0), 1.02 * height, SHELL, "shell"))
+            continue
         center = np.array([*obstacle.center, 0.0])
         local = _place(eye, center)
         radius = obstacle.radius
@@ -146,6 +153,37 @@ def planar_parts(geo: RunGeometry) -> list[dict[str, Any]]:
                 _part("cylinder", -1, local, SHELL, "shell", radius=shell, height=1.02 * height)
             )
     return parts
+
+
+def _prism(outline: FloatArray, height: float, color: tuple[float, ...], group: str) -> Any:
+    """A convex outline ``(m, 2)`` [m] extruded to ``height`` about z = 0, as a mesh part:
+    the side quads and both caps (a fan, right for a convex outline)."""
+    import base64
+
+    ring = np.asarray(outline, dtype=float)
+    if len(ring) > 1 and np.allclose(ring[0], ring[-1]):
+        ring = ring[:-1]  # a closed polyline repeats its first point
+    m = len(ring)
+    low = np.column_stack([ring, np.full(m, -height / 2)])
+    high = np.column_stack([ring, np.full(m, height / 2)])
+    vertices = np.vstack([low, high])
+    faces = []
+    for i in range(m):
+        j = (i + 1) % m
+        faces += [(i, j, m + j), (i, m + j, m + i)]
+    for i in range(1, m - 1):
+        faces += [(0, i + 1, i), (m, m + i, m + i + 1)]
+    packed = np.round(vertices, DIGITS).astype("<f4")
+    return {
+        "shape": "mesh",
+        "vertices": base64.b64encode(packed.tobytes()).decode("ascii"),
+        "faces": base64.b64encode(np.array(faces, dtype="<u4").tobytes()).decode("ascii"),
+        "n_faces": len(faces),
+        "frame": -1,
+        "local": list(_r(np.eye(4).reshape(-1))),
+        "color": list(color),
+        "group": group,
+    }
 
 
 # -- spatial arms --------------------------------------------------------------------------------
