@@ -10,7 +10,6 @@ import dataclasses
 import importlib.util
 import io
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -78,7 +77,7 @@ def test_arm_legend_covers_no_part_of_the_drawing(run_dir: Path) -> None:
     """The legend sits below the axes; an obstacle in the lower left corner keeps its ring."""
     geo = load_geometry(run_dir)
     # The obstacle where the old legend was: lower left of everything drawn.
-    moved = SimpleNamespace(center=(-0.1, -0.12), radius=0.02)
+    moved = dataclasses.replace(geo.scenario.obstacles[0], center=(-0.1, -0.12), radius=0.02)
     scenario = dataclasses.replace(geo.scenario, obstacles=(moved,))
     geo = geometry(scenario, geo.trajectory, geo.summary)
     figure = arm_figure(geo)
