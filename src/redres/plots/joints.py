@@ -13,7 +13,7 @@ import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -52,7 +52,7 @@ def joints_figure(geo: RunGeometry) -> Figure:
                 poses[1:], steps_deg[:, j], color=colors[j], linewidth=1.2, marker=marker, ms=3
             )
     bounds = geo.scenario.solver.step_bounds
-    if bounds is not None and not uses_step_box(geo.method):
+    if bounds is not None and not uses_step_box(geo.method, geo.summary.get("options")):
         bottom.text(
             1.02,
             1.0,
@@ -105,15 +105,22 @@ def joints_figure(geo: RunGeometry) -> Figure:
     return figure
 
 
-def uses_step_box(method: str) -> bool:
-    """Whether ``method`` imposes the per-step box (an unknown or empty name: assume it does)."""
+def uses_step_box(method: str, options: dict[str, Any] | None = None) -> bool:
+    """Whether ``method`` run with ``options`` (the summary's) imposes the per-step box; an
+    unknown or empty name: assume it does (the box lines are drawn, as before)."""
     from redres.errors import RedresError
-    from redres.methods import get_method
+    from redres.methods import get_method, make_options
 
     if not method:
         return True
     try:
-        return get_method(method).uses_step_box
+        spec: Any = get_method(method)
+        if hasattr(spec, "imposes_step_box"):  # the rule may depend on the options
+            try:
+                return bool(spec.imposes_step_box(make_options(method, options or {})))
+            except RedresError:
+                return bool(spec.default_imposes_step_box)
+        return bool(spec.uses_step_box)
     except RedresError:
         return True
 
