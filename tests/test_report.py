@@ -91,6 +91,8 @@ def test_compare_report_has_the_table_and_each_method(run_dir: Path, tmp_path: P
     alts = [alt for _, _, alt in DATA_URI.findall(page)]
     assert alts == ["compare.png"] + ["arm.png", "joints.png", "clearance.png"] * 2
     assert "<h2>other</h2>" in page and "<h2>pattern_search</h2>" in page
+    assert page.count('<iframe class="viewer" title="viewer.html"') == 1  # every method in one
+    assert (compare / "viewer.html").is_file()
 
 
 @pytest.mark.parametrize("source", ["compare.json", "compare.csv"])
@@ -319,3 +321,86 @@ def test_report_reuses_pictures_and_redraws_missing_or_stale_ones(
         "joints.png",
         "clearance.png",
     ]
+
+
+@needs_plots
+def test_report_embeds_the_3d_replay(run_dir: Path, run_report: Path) -> None:
+    """viewer.html is in the folder and, as text, in the page (an iframe's srcdoc)."""
+    import html as html_module
+
+    page = run_report.read_text(encoding="utf-8")
+    found = re.search(
+        r'<iframe class="viewer" title="viewer.html" sandbox="allow-scripts" '
+        r'srcdoc="([^"]*)"></iframe>',
+        page,
+    )
+    assert found
+    assert html_module.unescape(found.group(1)) == (run_dir / "viewer.html").read_text("utf-8")
+
+
+def wide_comparison(root: Path, run_dir: Path) -> Path:
+    """A compare folder whose compare.json has every column `redres compare` writes."""
+    compare = root / "cmp"
+    rows = []
+    for name in ("reduced_pattern_search", "sampled_dynamic_programming", "gradient_projection"):
+        shutil.copytree(run_dir, compare / name)
+        rows.append(
+            {
+                "method": name,
+                "success": True,
+                "status": "success",
+                "poses_met": 120,
+                "poses": 120,
+                "total_displacement_l1": 13.7485481,
+                "total_displacement_l2": 8.1,
+                "max_position_error_m": 0.000999991,
+                "max_orientation_error_deg": 0.0999,
+                "min_clearance_m": 0.0155630,
+                "function_evaluations": 1234567,
+                "wall_time_s": 12.25,
+                "verified": True,
+                "uses_step_box": False,
+                "reason": "",
+                "out_dir": str(compare / name),
+            }
+        )
+    (compare / "compare.json").write_text(json.dumps({"scenario": "x", "rows": rows}))
+    return compare
+
+
+def test_comparison_table_drops_empty_columns_and_the_usual_folders(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    from redres.report import comparison_table
+
+    table = comparison_table(wide_comparison(tmp_path, run_dir))
+    heads = re.findall(r"<th>([^<]*)</th>", table)
+    assert "reason" not in heads and "folder" not in heads  # empty; DIR/<method>/ every time
+    assert table.startswith('<div class="wide">')
+
+
+@needs_plots
+@pytest.mark.skipif(not CHROMIUM.exists(), reason="no /usr/bin/chromium to lay the page out")
+def test_compare_report_table_fits_a_1200_px_page(run_dir: Path, tmp_path: Path) -> None:
+    from redres.report import _document, comparison_table
+
+    from .cdp import Browser
+
+    # The table in a page of the report's own making (its CSS, the compare page's width),
+    # without the pictures: they take time to draw and do not change the table's layout.
+    compare = wide_comparison(tmp_path, run_dir)
+    page = tmp_path / "table.html"
+    page.write_text(_document("table", [comparison_table(compare)], wide=True), encoding="utf-8")
+    browser = Browser(width=1200, height=900)
+    try:
+        browser.open(page.as_uri())
+        widths = browser.evaluate(
+            "(() => { const w = document.querySelector('.wide');"
+            " return [document.documentElement.scrollWidth, window.innerWidth,"
+            " w.scrollWidth, w.clientWidth]; })()"
+        )
+    finally:
+        browser.close()
+    page_width, window, table, box = widths
+    assert page_width <= window  # nothing runs off the page
+    assert table <= box  # and the table needs no scrolling of its own

@@ -130,6 +130,9 @@ def print_compare_plot(out_dir: Path, rows: list[CompareRow]) -> None:
     left_out = [row.method for row in rows if row.method not in drawn]
     if drawn:
         print(f"pictures         {write_compare_plot(out_dir, drawn)}")
+        from redres.viewer import write_viewer
+
+        print(f"3-D replay       {write_viewer(out_dir)}")
     else:
         print("pictures         none: no method wrote a trajectory")
     if left_out:

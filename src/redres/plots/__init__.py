@@ -27,7 +27,7 @@ from redres.plots.joints import joints_figure, write_joints_plot
 from redres.plots.motion import motion_gif_bytes, write_motion_gif
 from redres.plots.sweep_plot import sweep_figure, write_sweep_plot
 
-RUN_PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif")
+RUN_PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif", "viewer.html")
 """The files :func:`write_plots` writes into a result folder."""
 
 
@@ -39,7 +39,8 @@ def write_plots(folder: str | os.PathLike[str], *, gif: bool = True) -> list[Pat
         gif: also write ``motion.gif`` (the slowest picture, a few seconds).
 
     Returns:
-        The paths written, in the order of :data:`RUN_PICTURES`.
+        The paths written, in the order of :data:`RUN_PICTURES` (``viewer.html``: the 3-D
+        replay of :mod:`redres.viewer`).
     """
     require_matplotlib()
     geo = load_geometry(folder)
@@ -51,6 +52,9 @@ def write_plots(folder: str | os.PathLike[str], *, gif: bool = True) -> list[Pat
     ]
     if gif:
         written.append(drawing.write_motion_gif(geo, folder))
+    from redres.viewer import write_viewer  # the 3-D replay: numpy only, no extra
+
+    written.append(write_viewer(folder, geo))
     return written
 
 

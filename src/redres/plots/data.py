@@ -9,12 +9,13 @@ imports this package.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,6 +63,23 @@ class RunGeometry:
     clearance: FloatArray = field(repr=False)
     point_clearance: FloatArray = field(repr=False)
     errors: FloatArray = field(repr=False)
+
+    @functools.cached_property
+    def link_clearance(self) -> FloatArray | None:
+        """``(k + 1,)`` smallest clearance of the whole links of a planar arm [m], whatever the
+        run constrained (:mod:`redres.plots.link_clearance`); ``None`` for a spatial arm or
+        without obstacles."""
+        if self.joints.shape[-1] != 2 or not self.scenario.obstacles:
+            return None
+        from redres.plots.link_clearance import whole_link_clearance
+
+        return whole_link_clearance(self.joints, cast(PlanarScenario, self.scenario).obstacles)
+
+    @property
+    def points_only(self) -> bool:
+        """A planar run that keeps d0 at control points only (no whole link is constrained)."""
+        clearance = self.scenario.clearance
+        return self.joints.shape[-1] == 2 and bool(clearance.control_points) and not clearance.links
 
     @property
     def n_solved(self) -> int:
