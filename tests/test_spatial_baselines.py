@@ -177,7 +177,8 @@ def test_compare_on_a_spatial_arm_reverifies_and_keeps_refusals(tmp_path: Path) 
 def test_remembered_frames_equal_fresh_ones_and_are_read_only(
     problem: SpatialProblem, rng: np.random.Generator
 ) -> None:
-    chain = problem.spatial_chain
+    # The NumPy backend remembers the batched chain's own numbers; pinocchio's agree to rounding.
+    chain = problem.spatial_chain.with_backend("numpy")
     batch = random_configurations(problem, rng, 40)  # more than the memo holds
     for _ in range(2):
         for k, q in enumerate(batch):

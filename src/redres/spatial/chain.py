@@ -25,8 +25,10 @@ where :math:`z_j = R_j a_j` and :math:`o_j` is frame j's origin (world-aligned, 
 
 from __future__ import annotations
 
+import os
+import threading
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -36,6 +38,17 @@ from redres.spatial.rotations import matrix_to_quaternion
 JointType = Literal["revolute", "prismatic"]
 FRAMES_MEMO_SIZE = 16
 """Single configurations whose frames :meth:`SerialChain.frames` remembers."""
+Backend = Literal["auto", "pinocchio", "numpy"]
+BACKEND_VARIABLE = "REDRES_KINEMATICS"
+"""Environment variable choosing the one-configuration backend: ``auto`` (pinocchio when the
+``pinocchio`` extra is installed, else NumPy), ``pinocchio`` or ``numpy``."""
+
+
+def cross_rows(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Row-wise cross products ``(k, 3)`` of ``(k, 3)`` arrays (``np.cross`` costs more here)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.column_stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _skew(u: FloatArray) -> FloatArray:
@@ -113,25 +126,86 @@ class SerialChain:
     def frames(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Rotations ``(..., n + 2, 3, 3)`` and origins ``(..., n + 2, 3)`` [m] of frames 0..n+1.
 
-        For one configuration (``q`` 1-D) the result is remembered for the last
-        ``FRAMES_MEMO_SIZE`` configurations and returned read-only: a per-pose solver asks for
-        the pose, the Jacobian and the clearances at the same q, one FK pass serves them all.
+        A batch ``(..., n)`` goes through the vectorised NumPy chain. One configuration
+        (``q`` 1-D) goes through :meth:`state` (pinocchio's C++ where installed), whose result
+        is remembered for the last ``FRAMES_MEMO_SIZE`` configurations and returned read-only:
+        a per-pose solver asks for the pose, the Jacobian and the clearances at the same q, one
+        FK pass serves them all.
         """
         q = np.asarray(q, dtype=float)
         if q.ndim != 1:
             return self._frames(q)
-        memo: dict[bytes, tuple[FloatArray, FloatArray]] = self.__dict__.setdefault("_memo", {})
+        rot, pos, _ = self.state(q)
+        return rot, pos
+
+    def state(self, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Frames (as :meth:`frames`) and the world Jacobian ``(6, n)`` of one configuration.
+
+        Column j of the world Jacobian is joint j's unit twist :math:`(v_j, \\omega_j)`, with
+        :math:`v_j` the velocity of the point at the world origin (pinocchio's ``WORLD``): a
+        point p on a link joint j moves has velocity :math:`v_j + \\omega_j \\times p`. For a
+        revolute joint :math:`\\omega_j = z_j`, :math:`v_j = o_j \\times z_j`; for a prismatic
+        one :math:`(z_j, 0)`. Remembered and read-only, as :meth:`frames`.
+        """
+        q = np.ascontiguousarray(q, dtype=float)
+        memo: dict[bytes, tuple[FloatArray, FloatArray, FloatArray]] = self.__dict__.setdefault(
+            "_memo", {}
+        )
         key = q.tobytes()
         found = memo.get(key)
         if found is not None:
             return found
-        rot, pos = self._frames(q)
-        rot.flags.writeable = False
-        pos.flags.writeable = False
+        single = self._single()
+        if single is not None:
+            rot, pos, jac = single.evaluate(q)
+        else:
+            rot, pos = self._frames(q)
+            jac = self._world_jacobian(rot, pos)
+        for array in (rot, pos, jac):
+            array.flags.writeable = False
         if len(memo) >= FRAMES_MEMO_SIZE:
             memo.clear()  # atomic, unlike evicting one entry, if threads share the chain
-        memo[key] = (rot, pos)
-        return rot, pos
+        memo[key] = (rot, pos, jac)
+        return rot, pos, jac
+
+    @property
+    def backend(self) -> str:
+        """``"pinocchio"`` or ``"numpy"``: what evaluates one configuration here."""
+        return "numpy" if self._single() is None else "pinocchio"
+
+    def with_backend(self, backend: Backend) -> SerialChain:
+        """The same chain evaluating single configurations with ``backend``."""
+        copy = SerialChain(
+            self.joint_names, self.joint_types, self.axes, self.origins, self.limits,
+            self.base_link, self.tip_link,
+        )  # fmt: skip
+        copy._set("_backend_choice", backend)
+        return copy
+
+    def _single(self) -> Any:
+        """The pinocchio evaluator of this thread (pinocchio's data is mutable), or None."""
+        from redres.spatial import pinocchio_chain
+
+        choice = self.__dict__.get("_backend_choice") or os.environ.get(BACKEND_VARIABLE, "auto")
+        if choice == "numpy" or (choice == "auto" and not pinocchio_chain.available()):
+            return None
+        local: threading.local = self.__dict__.setdefault("_local", threading.local())
+        single = getattr(local, "single", None)
+        if single is None:
+            single = local.single = pinocchio_chain.PinocchioChain(self)
+        return single
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Caches and the pinocchio evaluator are rebuilt where the chain is unpickled.
+        return {k: v for k, v in self.__dict__.items() if k not in ("_memo", "_local")}
+
+    def _world_jacobian(self, rot: FloatArray, pos: FloatArray) -> FloatArray:
+        n = self.n_joints
+        z = (rot[1 : n + 1] @ self.axes[..., None])[..., 0]  # (n, 3)
+        revolute = self._revolute[:, None]  # type: ignore[attr-defined]
+        linear = np.where(revolute, np.cross(pos[1 : n + 1], z), z)
+        angular = np.where(revolute, z, 0.0)
+        return np.concatenate([linear, angular], axis=1).T
 
     def _frames(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         batch = q.shape[:-1]
@@ -180,7 +254,34 @@ class SerialChain:
 
     def jacobian(self, q: FloatArray) -> FloatArray:
         """Geometric Jacobian of the tip, ``(..., 6, n)``: rows ``(v, ω)`` in the world frame."""
-        return self.tip_jacobian_from_frames(*self.frames(q))
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 1:
+            return self.tip_jacobian_from_frames(*self._frames(q))
+        _, pos, world = self.state(q)
+        return self.tip_jacobian_from_world(world, pos[-1])
+
+    @staticmethod
+    def tip_jacobian_from_world(world: FloatArray, point: FloatArray) -> FloatArray:
+        r"""Jacobian ``(6, n)`` of a point [m] on the tip link from the world Jacobian of
+        :meth:`state`: linear columns :math:`v_j + \omega_j \times p`, angular :math:`\omega_j`."""
+        linear = world[:3] - _skew(point) @ world[3:]  # ω_j × p = -[p]× ω_j
+        return np.concatenate([linear, world[3:]], axis=0)
+
+    def directional_point_jacobian(
+        self, q: FloatArray, links: FloatArray, points: FloatArray, directions: FloatArray
+    ) -> FloatArray:
+        r"""Rows :math:`u_k^\top J(x_k)` ``(k, n)`` [m/rad] at one configuration.
+
+        For world points ``points`` ``(k, 3)`` rigid on frames ``links`` ``(k,)`` and
+        directions ``directions`` ``(k, 3)``: with the world Jacobian of :meth:`state`,
+        :math:`u^\top (v_j + \omega_j \times x) = u^\top v_j + (x \times u)^\top \omega_j`
+        for every joint j that moves frame L (j <= L), 0 beyond: two small products, whatever k.
+        """
+        world = self.state(q)[2]
+        u = np.asarray(directions, dtype=float)
+        rows = u @ world[:3] + cross_rows(np.asarray(points, dtype=float), u) @ world[3:]
+        moves = np.arange(1, self.n_joints + 1)[None, :] <= np.asarray(links)[:, None]
+        return np.where(moves, rows, 0.0)
 
     def tip_jacobian_from_frames(self, rot: FloatArray, pos: FloatArray) -> FloatArray:
         """:meth:`jacobian` from the output of :meth:`frames` (saves a second FK pass)."""

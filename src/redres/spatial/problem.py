@@ -31,6 +31,7 @@ import numpy as np
 
 from redres.problem import Problem
 from redres.robots.base import FloatArray
+from redres.spatial import first_order
 from redres.spatial.chain import SerialChain
 from redres.spatial.obstacles import (
     BoxObstacle,
@@ -43,7 +44,6 @@ from redres.spatial.rotations import (
     axis_angle_between,
     quaternion_to_matrix,
     rotation_angle,
-    rotation_error_vector,
 )
 from redres.spatial.scenario import SpatialScenario
 from redres.spatial.urdf import load_chain
@@ -187,31 +187,25 @@ class SpatialProblem(Problem):
         (:func:`~redres.spatial.rotations.rotation_error_vector`); with a free axis it is
         :math:`\theta\,\widehat{z \times z_d}`, which has no component along the tool axis.
         To first order :math:`\dot r = -J_{task}\dot q` is reversed: moving by
-        :math:`J^+ r` reduces r.
+        :math:`J^+ r` reduces r. Computed by :func:`redres.spatial.first_order.residual`.
         """
-        rot, pos = self.spatial_chain.tip_transform(q)
-        target = np.asarray(target, dtype=float)
-        desired = self._target_rotation(target)
-        if self.free_axis:
-            z, zd = rot[:, 2], desired[:, 2]
-            axis = np.cross(z, zd)
-            norm = np.linalg.norm(axis)
-            angle = float(axis_angle_between(z, zd))
-            e_rot = axis / norm * angle if norm > 1e-15 else np.zeros(3)
-        else:
-            e_rot = rotation_error_vector(rot, desired)
-        return np.concatenate([target[:3] - pos, e_rot])
+        return first_order.residual(self, q, target)
 
     def task_jacobian(self, q: FloatArray) -> FloatArray:
         """Jacobian ``(6, n)`` paired with :meth:`task_residual`: the geometric one, with the
         angular rows projected off the tool axis when that axis is free."""
-        chain = self.spatial_chain
-        jac = chain.jacobian(q)
-        if not self.free_axis:
-            return jac
-        z = chain.tip_transform(q)[0][:, 2]
-        projector = np.eye(3) - np.outer(z, z)
-        return np.vstack([jac[:3], projector @ jac[3:]])
+        return first_order.tip_jacobian(self, q)
+
+    def first_order(
+        self, q: FloatArray, target: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`task_residual`, :meth:`task_jacobian` and :meth:`clearance_jacobian` at once
+        (one forward-kinematics pass, :mod:`redres.spatial.first_order`)."""
+        return first_order.first_order(self, q, target)
+
+    def target_rotation(self, target: FloatArray) -> FloatArray:
+        """The target's rotation matrix ``(3, 3)`` (remembered per pose)."""
+        return self._target_rotation(target)
 
     def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         r"""Clearances ``(c,)`` [m] and their Jacobian ``(c, n)`` [m/rad] at one configuration.
@@ -246,11 +240,9 @@ class SpatialProblem(Problem):
             units.append(np.where(norm > 0.0, direction / np.where(norm > 0, norm, 1.0), 0.0))
         x_all = np.stack(points, axis=1)  # (k, o, 3)
         u_all = np.stack(units, axis=1)
-        n_obs = len(self.obstacles)
-        jac = chain.point_jacobian_from_frames(
-            rot, pos, np.repeat(links, n_obs), x_all.reshape(-1, 3)
-        )  # (k*o, 3, n)
-        rows = np.einsum("kd,kdn->kn", u_all.reshape(-1, 3), jac)
+        rows = chain.directional_point_jacobian(
+            q, np.repeat(links, len(self.obstacles)), x_all.reshape(-1, 3), u_all.reshape(-1, 3)
+        )
         return values.reshape(-1), rows
 
 

@@ -19,7 +19,7 @@ whatever the arm. The planar path is unchanged.
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Protocol, TypeGuard, runtime_checkable
 
 import numpy as np
 
@@ -42,13 +42,40 @@ class FirstOrderModel(Protocol):
     def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]: ...
 
 
+_MODEL_CLASSES: dict[type, bool] = {}
+
+
+def has_model(problem: Problem) -> TypeGuard[FirstOrderModel]:
+    """Whether ``problem`` is a :class:`FirstOrderModel`, checked once per class: the protocol
+    check on an instance walks its attributes each time (tens of us at every evaluation)."""
+    kind = type(problem)
+    found = _MODEL_CLASSES.get(kind)
+    if found is None:
+        found = _MODEL_CLASSES[kind] = issubclass(kind, FirstOrderModel)
+    return found
+
+
+def first_order(
+    problem: Problem, q: FloatArray, target: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """:func:`task_error`, :func:`task_jacobian` and :func:`clearance_jacobian` at one q.
+
+    A problem with a ``first_order`` method (a spatial arm's) computes the four in one pass.
+    """
+    combined = getattr(problem, "first_order", None)
+    if combined is not None:
+        return combined(q, target)
+    clearance, jac_c = clearance_jacobian(problem, q)
+    return task_error(problem, q, target), task_jacobian(problem, q), clearance, jac_c
+
+
 def task_error(problem: Problem, q: FloatArray, target: FloatArray) -> FloatArray:
     """Signed task error :math:`x_d - f(q)` ``(m,)``, angles wrapped to [-pi, pi) [m, rad].
 
     Components from index 2 on are angles, as in :meth:`Problem.pose_errors`; a
     :class:`FirstOrderModel` gives its ``task_residual`` instead.
     """
-    if isinstance(problem, FirstOrderModel):
+    if has_model(problem):
         return problem.task_residual(q, target)
     diff = np.asarray(target, dtype=float) - problem.robot.end_effector_pose(q)
     return np.concatenate([diff[:2], wrap_angle(diff[2:])])
@@ -56,7 +83,7 @@ def task_error(problem: Problem, q: FloatArray, target: FloatArray) -> FloatArra
 
 def task_jacobian(problem: Problem, q: FloatArray) -> FloatArray:
     """Jacobian ``(m, n)`` paired with :func:`task_error`: the robot's, or the model's own."""
-    if isinstance(problem, FirstOrderModel):
+    if has_model(problem):
         return problem.task_jacobian(q)
     return problem.robot.jacobian(q)
 
@@ -75,7 +102,7 @@ def clearance_jacobian(problem: Problem, q: FloatArray) -> tuple[FloatArray, Flo
     The rows are in the order of :meth:`Problem.clearances`: control points (point-major, one
     row per obstacle), then clearance links; a :class:`FirstOrderModel` gives its own.
     """
-    if isinstance(problem, FirstOrderModel):
+    if has_model(problem):
         return problem.clearance_jacobian(q)
     q = np.asarray(q, dtype=float)
     robot = problem.robot

@@ -42,7 +42,7 @@ from redres.methods import Method, RunSettings, register
 from redres.problem import Problem, StepProblem
 from redres.result import Result
 from redres.robots.base import FloatArray
-from redres.solvers.baselines.gradients import clearance_jacobian, task_error, task_jacobian
+from redres.solvers.baselines.gradients import first_order, task_error, task_jacobian
 from redres.strategy import StepOutcome, solve_sequential
 
 
@@ -83,10 +83,8 @@ class _Model:
     def at(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         if self._q is None or not np.array_equal(q, self._q):
             problem = self.step.problem
-            error = task_error(problem, q, self.step.target)
-            jac = task_jacobian(problem, q)
+            error, jac, clearance, jac_c = first_order(problem, q, self.step.target)
             slack = problem.tolerance - self.margin
-            clearance, jac_c = clearance_jacobian(problem, q)
             self._values = np.concatenate(
                 [slack + error, slack - error, clearance - problem.min_distance - self.margin]
             )
