@@ -49,10 +49,22 @@ class PatternSearchStepSolver:
 
     def solve_step(self, step: StepProblem) -> StepOutcome:
         # Imported here: the planar module imports this package's submodules.
-        from redres.solvers.pattern_search.planar import alps_minimize_planar, kernel_applies
+        from redres.solvers.pattern_search.planar import (
+            alps_minimize_planar,
+            kernel_applies,
+            kernel_minimize,
+            serial_kernel_data,
+        )
 
         if kernel_applies(step, self.options):
             result = alps_minimize_planar(step, self.options, self.rng)
+            message = "" if result.feasible else infeasible_message(result.reason)
+            return StepOutcome(result.x, result.evaluations, result.iterations, message)
+        packed = serial_kernel_data(step, self.options)
+        if packed is not None:  # a spatial arm, compiled
+            result = kernel_minimize(
+                *packed, step.q_prev, step.lower, step.upper, self.options, self.rng
+            )
             message = "" if result.feasible else infeasible_message(result.reason)
             return StepOutcome(result.x, result.evaluations, result.iterations, message)
         result = alps_minimize(

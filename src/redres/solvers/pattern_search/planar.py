@@ -122,6 +122,25 @@ def kernel_minimize(
     return drive_restarts(run, restore, best, x0, lower, upper, options, rng, totals)
 
 
+def serial_kernel_data(
+    step: StepProblem, options: PatternSearchOptions
+) -> tuple[FloatArray, np.ndarray] | None:
+    """The compiled kernel's arrays for a spatial step, or None where it does not apply.
+
+    It applies with numba only (interpreted, its scalar loops would be slower than the batched
+    NumPy path), for spheres and capsules (:func:`~.serial_kernel.pack_serial`), and not with
+    ``backend = "numpy"`` or the random poll order.
+    """
+    from redres.solvers.pattern_search import serial_kernel
+    from redres.spatial.problem import SpatialProblem
+
+    if options.backend == "numpy" or options.poll_order == "random":
+        return None
+    if not isinstance(step.problem, SpatialProblem) or not serial_kernel.compiled():
+        return None
+    return serial_kernel.pack_serial(step)
+
+
 def alps_minimize_planar(
     step: StepProblem, options: PatternSearchOptions, rng: np.random.Generator
 ) -> AlpsResult:

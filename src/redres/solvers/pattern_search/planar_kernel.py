@@ -25,6 +25,12 @@ from typing import Any
 import numpy as np
 
 from redres.robots.base import FloatArray
+from redres.solvers.pattern_search.serial_kernel import (
+    KIND_SERIAL,
+    evaluate_serial,
+    serial_constraint_total,
+    serial_scratch,
+)
 
 try:  # the ``fast`` extra
     import numba
@@ -78,6 +84,8 @@ HEADER = 8
 @_jit
 def constraint_total(data_i):
     """Number of constraints: task, clearance, and in reduced mode reach (and box) rows."""
+    if data_i[5] == KIND_SERIAL:
+        return serial_constraint_total(data_i)
     m = 3 + (data_i[1] + data_i[2]) * data_i[3]
     if data_i[5]:
         m += 1 + (3 if data_i[7] else 0)
@@ -128,8 +136,11 @@ def evaluate(x, data_f, data_i, c):
     """Objective of one point; its constraints are written into ``c``.
 
     In full mode the point is the configuration; in reduced mode it holds the first n - 3
-    joints and the rest follow from :func:`_complete`.
+    joints and the rest follow from :func:`_complete`. A packed serial chain (spatial arm) is
+    evaluated by :func:`~redres.solvers.pattern_search.serial_kernel.evaluate_serial`.
     """
+    if data_i[5] == KIND_SERIAL:
+        return evaluate_serial(x, data_f, data_i, c)
     n = data_i[0]
     k = data_i[1]
     links = data_i[2]
@@ -217,6 +228,14 @@ def evaluate(x, data_f, data_i, c):
     if norm == 2:
         f = math.sqrt(f)
     return f
+
+
+@_jit
+def scratch_size(data_i):
+    """Scratch floats :func:`evaluate` needs after the constraints."""
+    if data_i[5] == KIND_SERIAL:
+        return serial_scratch(data_i)
+    return 3 * data_i[0] + 2
 
 
 @_jit
@@ -369,7 +388,7 @@ def _gps(
 def restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best, totals):
     """:func:`~redres.solvers.pattern_search.alps._restore_feasibility`, in place on x."""
     m = constraint_total(data_i)
-    c = np.empty(m + 3 * data_i[0] + 2)
+    c = np.empty(m + scratch_size(data_i))
     lam = np.zeros(m)
     tighten = settings_f[F_TIGHTEN]
     budget = settings_i[I_MAX_EVALS]
@@ -402,7 +421,7 @@ def restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best, total
 def alps_run(x, lower, upper, settings_f, settings_i, data_f, data_i, best, totals):
     """:func:`~redres.solvers.pattern_search.alps._alps_run`, in place on x; returns reason."""
     m = constraint_total(data_i)
-    c = np.empty(m + 3 * data_i[0] + 2)
+    c = np.empty(m + scratch_size(data_i))
     tighten = settings_f[F_TIGHTEN]
     lam = np.ones(m)
     shifts = np.empty(m)
@@ -478,7 +497,7 @@ def alps_run(x, lower, upper, settings_f, settings_i, data_f, data_i, best, tota
 
 def constraint_buffer(data_i: np.ndarray) -> FloatArray:
     """An array for :func:`evaluate`: the constraints, then scratch space (positions, q)."""
-    return np.empty(int(constraint_total(data_i)) + 3 * int(data_i[0]) + 2)
+    return np.empty(int(constraint_total(data_i)) + int(scratch_size(data_i)))
 
 
 def constraint_count(data_i: np.ndarray) -> int:
