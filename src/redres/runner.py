@@ -17,6 +17,7 @@ from typing import Any
 from redres.io.atomic import write_text_atomic
 from redres.io.summary import summary_dict, summary_json
 from redres.io.trajectory import steps_csv, write_trajectory
+from redres.kernel_load import load_kernels, with_timings
 from redres.methods import get_method, make_options, resolve
 from redres.problem import build_problem
 from redres.result import Result, Status
@@ -149,14 +150,14 @@ def run_scenario(
             copied[0] = True
         write_outputs(folder, run)
 
+    solved = build_problem(scenario) if problem is None else problem
+    # Compiled kernels are loaded before the solve and timed apart (summary: load_time_s).
+    load_time_s = load_kernels(solved, method, opts, scenario.seed)
+
     def make_run(result: Result) -> Run:
         result, verification = checked(scenario, result, check_box)
-        return Run(
-            scenario,
-            result,
-            verification,
-            summary_dict(scenario, result, verification, options_dict),
-        )
+        summary = summary_dict(scenario, result, verification, options_dict)
+        return Run(scenario, result, verification, with_timings(summary, load_time_s))
 
     def on_step(partial: Result) -> None:
         if on_progress is not None:
@@ -171,7 +172,7 @@ def run_scenario(
             last_write[0] = time.monotonic()
 
     result = resolve(
-        build_problem(scenario) if problem is None else problem,
+        solved,
         method,
         opts,
         seed=scenario.seed,

@@ -81,7 +81,8 @@ def print_run(run: Run, out_dir: Path) -> None:
         f"  max pose error   {s['max_position_error_m'] * 1e3:.4f} mm, "
         f"{s['max_orientation_error_deg']:.4f} deg",
         "  min clearance    " + ("n/a" if clearance is None else f"{clearance * 1e3:.3f} mm"),
-        f"  evaluations      {s['function_evaluations']}   wall time {s['wall_time_s']:.2f} s",
+        f"  evaluations      {s['function_evaluations']}   wall time {s['wall_time_s']:.2f} s"
+        f" (load {s.get('load_time_s', 0.0):.2f} s, solve {s.get('solve_time_s', 0.0):.3f} s)",
         "  verified         " + verdict,
         f"  written to       {out_dir}",
     ]

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,9 +37,11 @@ from redres.problem import Problem, step_norm
 from redres.result import Result, Status, StepRecord, all_met_message
 from redres.robots.base import FloatArray
 from redres.spatial.ik import solve_ik
-from redres.spatial.problem import SpatialProblem
 from redres.spatial.rotations import quaternion_to_matrix
 from redres.strategy import StepOutcome, describe_step
+
+if TYPE_CHECKING:  # loaded with the first spatial problem, not with redres
+    from redres.spatial.problem import SpatialProblem
 
 _HOMOTOPY_STAGES = 12
 _IK_MARGIN = 0.5  # nodes must meet the task to half its tolerance (the rest is rounding slack)
@@ -127,6 +130,8 @@ def run_sampled_dynamic_programming(
     problem: Problem, options: SampledDynamicProgrammingOptions, settings: RunSettings
 ) -> Result:
     """Sample, solve the IK layer by layer, then the Viterbi recursion (module docstring)."""
+    from redres.spatial.problem import SpatialProblem
+
     if not isinstance(problem, SpatialProblem):
         raise UnsupportedRobotError(
             "sampled_dynamic_programming needs a spatial (URDF) arm; planar arms have "

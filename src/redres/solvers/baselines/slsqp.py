@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
 
 from redres.errors import OptionError
 from redres.methods import Method, RunSettings, register
@@ -148,6 +147,8 @@ class SlsqpStepSolver:
         return np.zeros(n + 1), lift, bounds, lambda x: float(x[-1]), lambda x: unit
 
     def solve_step(self, step: StepProblem) -> StepOutcome:
+        from scipy.optimize import minimize  # scipy.optimize takes ~0.2 s to import
+
         x0, lift, bounds, objective, gradient = self.formulation(step)
         model = _Model(step, self.options.constraint_margin)
 

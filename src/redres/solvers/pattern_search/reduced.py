@@ -28,9 +28,7 @@ from redres.methods import Method, RunSettings, register
 from redres.problem import Problem, StepProblem, wrap_angle
 from redres.result import Result
 from redres.robots.planar import PlanarRobot
-from redres.solvers.pattern_search import planar_kernel as k
 from redres.solvers.pattern_search.options import PatternSearchOptions
-from redres.solvers.pattern_search.planar import kernel_minimize, pack_step
 from redres.strategy import StepOutcome, solve_sequential
 
 
@@ -54,6 +52,10 @@ class ReducedStepSolver:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
 
     def solve_step(self, step: StepProblem) -> StepOutcome:
+        # Imported here: numba and the kernel load only for the methods that use them.
+        from redres.solvers.pattern_search import planar_kernel as k
+        from redres.solvers.pattern_search.planar import kernel_minimize, pack_step
+
         r = step.problem.n_joints - 3
         lower, upper = step.lower[:r], step.upper[:r]
         best_q, best_f, evaluations, iterations = step.q_prev, np.inf, 0, 0

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,16 +18,20 @@ from redres.problem import Problem, StepProblem
 from redres.result import Result, Status, StepRecord, all_met_message
 from redres.robots.base import FloatArray
 from redres.solvers.self_motion.closed_form import SelfMotion, planar_self_motion
-from redres.solvers.self_motion.dynamic_programming import PathOutcome, solve_path
 from redres.solvers.self_motion.grid import points_per_joint
 from redres.solvers.self_motion.options import DynamicProgrammingOptions, SelfMotionOptions
-from redres.solvers.self_motion.samples import PoseSampler, infeasible_outcome
-from redres.solvers.self_motion.sequential import SelfMotionStepSolver
 from redres.strategy import StepOutcome, describe_step, solve_sequential
+
+if TYPE_CHECKING:  # the graph search (scipy's LP, Viterbi kernels) loads only when used
+    from redres.solvers.self_motion.dynamic_programming import PathOutcome
 
 
 def run_self_motion(problem: Problem, options: SelfMotionOptions, settings: RunSettings) -> Result:
     """Pose after pose, the global minimiser of the step cost over the pose's self-motion."""
+    # Imported here, as in the functions below: the compiled kernels (numba) load with the
+    # first method that uses them, not with redres.
+    from redres.solvers.self_motion.sequential import SelfMotionStepSolver
+
     motion = planar_self_motion(problem.robot, "self_motion")
     solver = SelfMotionStepSolver(motion, options, np.random.default_rng(settings.seed))
     return solve_sequential(
@@ -48,6 +52,8 @@ def run_dynamic_programming(
     ``keep_going`` has no effect: a global search has no "next pose" to carry on from when a
     pose cannot be reached; the result stops before it, as the sequential methods do.
     """
+    from redres.solvers.self_motion.dynamic_programming import solve_path
+
     motion = planar_self_motion(problem.robot, "dynamic_programming")
     start = time.perf_counter()
     seed, seed_evaluations = _sequential_seed(problem, motion, options, settings)
@@ -93,6 +99,8 @@ def _sequential_seed(
     """
     if not options.sequential_seed:
         return None, 0
+    from redres.solvers.self_motion.sequential import SelfMotionStepSolver
+
     solver = SelfMotionStepSolver(
         motion,
         SelfMotionOptions(use_step_box=options.use_step_box),
@@ -147,6 +155,8 @@ def _unreachable(
 ) -> StepOutcome:
     """Why no path reaches a pose: no feasible configuration on a whole-turn scan from the
     last pose reached, or (with the box) none within the box."""
+    from redres.solvers.self_motion.samples import PoseSampler, infeasible_outcome
+
     motion = planar_self_motion(problem.robot, "dynamic_programming")
     sampler = PoseSampler(motion, problem, step.target, step.q_prev, step.lower, step.upper)
     r = motion.redundancy

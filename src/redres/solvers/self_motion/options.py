@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from redres.errors import OptionError
-from redres.solvers.self_motion.samples import TieBreak
+
+TieBreak = Literal["redundant_joints", "euclidean", "none"]
+"""How equal-cost samples are ordered (defined here, not in :mod:`.samples`, so that the
+options load without the compiled kernels; :mod:`.samples` documents the choices)."""
 
 
 def _require(name: str, value: float, ok: bool, expected: str) -> None:

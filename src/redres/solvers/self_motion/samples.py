@@ -22,18 +22,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal
 
 import numpy as np
 
 from redres.problem import Problem, step_norm
 from redres.robots.base import FloatArray
 from redres.solvers.self_motion import fast_samples
+from redres.solvers.self_motion import options as _options
 from redres.solvers.self_motion.closed_form import SelfMotion, make_continuous
 from redres.solvers.self_motion.zoom import CostFn
 from redres.strategy import StepOutcome
 
-TieBreak = Literal["redundant_joints", "euclidean", "none"]
+TieBreak = _options.TieBreak
 """Secondary cost among configurations of equal step cost.
 
 The 1-norm cost is exactly flat wherever every joint moves the same way: then

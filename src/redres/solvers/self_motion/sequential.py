@@ -36,7 +36,6 @@ import functools
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
 
 from redres.problem import StepProblem
 from redres.robots.base import FloatArray
@@ -170,6 +169,8 @@ class SelfMotionStepSolver:
         edge = float(np.max(hi - lo)) / opts.random_samples ** (1.0 / r)
         first = np.unravel_index(int(order[0]), samples.cost.shape)
         best_q, best_cost, iterations = samples.q[first], float(flat[order[0]]), 0
+        from scipy.optimize import minimize  # only here: scipy.optimize is slow to import
+
         for index in order:
             start, side = params[index // 2], np.array(index % 2)
 
