@@ -184,15 +184,16 @@ class SerialChain:
 
     def _single(self) -> Any:
         """The pinocchio evaluator of this thread (pinocchio's data is mutable), or None."""
-        from redres.spatial import pinocchio_chain
-
-        choice = self.__dict__.get("_backend_choice") or os.environ.get(BACKEND_VARIABLE, "auto")
-        if choice == "numpy" or (choice == "auto" and not pinocchio_chain.available()):
-            return None
         local: threading.local = self.__dict__.setdefault("_local", threading.local())
-        single = getattr(local, "single", None)
-        if single is None:
-            single = local.single = pinocchio_chain.PinocchioChain(self)
+        single = getattr(local, "single", False)
+        if single is False:  # decided once per chain and thread (find_spec costs ~0.1 ms)
+            from redres.spatial import pinocchio_chain
+
+            choice = self.__dict__.get("_backend_choice") or os.environ.get(
+                BACKEND_VARIABLE, "auto"
+            )
+            use = choice == "pinocchio" or (choice == "auto" and pinocchio_chain.available())
+            single = local.single = pinocchio_chain.PinocchioChain(self) if use else None
         return single
 
     def __getstate__(self) -> dict[str, Any]:

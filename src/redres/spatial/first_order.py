@@ -40,7 +40,7 @@ _NEAR_PI_SIN = 1e-6
 
 def skew(u: FloatArray) -> FloatArray:
     r""":math:`[u]_\times` ``(3, 3)``, so that :math:`[u]_\times v = u \times v`."""
-    x, y, z = (float(c) for c in u)
+    x, y, z = u.tolist()
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 

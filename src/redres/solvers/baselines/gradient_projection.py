@@ -104,13 +104,23 @@ class GradientProjectionStepSolver:
 
     options: GradientProjectionOptions = field(default_factory=GradientProjectionOptions)
 
-    def null_space_step(self, step: StepProblem, q: FloatArray, gain: float) -> FloatArray:
-        r""":math:`-k (I - J^+ J) \nabla U` at q [rad]."""
+    def null_space_step(
+        self,
+        step: StepProblem,
+        q: FloatArray,
+        gain: float,
+        inverse: tuple[FloatArray, FloatArray] | None = None,
+    ) -> FloatArray:
+        r""":math:`-k (I - J^+ J) \nabla U` at q [rad]; ``inverse`` is :math:`(J, J^+)` at q
+        when the caller has it (the same numbers, one SVD fewer)."""
         problem = step.problem
         clearance, jac_c = clearance_jacobian(problem, q)
         influence = influence_of(problem, self.options.influence_distance)
         _, grad = repulsive_potential(clearance, jac_c, influence)
-        return -gain * null_space_projector(task_jacobian(problem, q)) @ grad
+        if inverse is None:
+            return -gain * null_space_projector(task_jacobian(problem, q)) @ grad
+        jac, pinv = inverse
+        return -gain * (np.eye(jac.shape[1]) - pinv @ jac) @ grad
 
     def correct(self, step: StepProblem, q: FloatArray) -> tuple[FloatArray, int, bool]:
         """Newton corrections :math:`q \\leftarrow q + J^+ e`; returns q, iterations, converged."""
@@ -129,7 +139,8 @@ class GradientProjectionStepSolver:
         q = np.asarray(step.q_prev, dtype=float)
         error = task_error(problem, q, step.target)
         jac = task_jacobian(problem, q)
-        q = q + pseudo_inverse(jac) @ error + self.null_space_step(step, q, opts.gain)
+        pinv = pseudo_inverse(jac)
+        q = q + pinv @ error + self.null_space_step(step, q, opts.gain, (jac, pinv))
         q, iterations, converged = self.correct(step, q)
         evaluations = iterations + 2
         gain, repeats = opts.gain, 0
