@@ -36,7 +36,6 @@ from redres.methods import Method, RunSettings, register
 from redres.problem import Problem, step_norm
 from redres.result import Result, Status, StepRecord, all_met_message
 from redres.robots.base import FloatArray
-from redres.spatial.ik import solve_ik
 from redres.spatial.rotations import quaternion_to_matrix
 from redres.strategy import StepOutcome, describe_step
 
@@ -102,6 +101,8 @@ def _start_nodes(
     All grid values at once: joint r is moved from :math:`q_0[r]` to its grid value in
     ``_HOMOTOPY_STAGES`` equal stages, the other joints re-solved after each.
     """
+    from redres.spatial.ik import solve_ik  # with the first spatial problem
+
     chain = problem.spatial_chain
     q0 = np.asarray(problem.initial_joints, dtype=float)
     rot, pos = chain.tip_transform(q0)
@@ -251,6 +252,8 @@ def _pose_layer(
 ) -> tuple[FloatArray, np.ndarray, int]:
     """IK of pose ``index`` (0-based) from every start, the redundant joint held: the layer's
     configurations, which of them meet the pose and keep d0, and IK iterations per start."""
+    from redres.spatial.ik import solve_ik  # with the first spatial problem
+
     target = problem.targets[index]
     result = solve_ik(
         problem.spatial_chain,

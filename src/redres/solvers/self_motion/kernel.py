@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from redres.solvers.self_motion.aot import exported
 from redres.solvers.self_motion.closed_form import TWO_PI
 from redres.solvers.self_motion.compiled import jit
 
@@ -218,3 +219,10 @@ def score(q, cos_q, sin_q, reachable, data, links, bounds, codes, cost, feasible
         cost[p] = total if ok else np.inf
         feasible[p] = ok
         clearance[p] = smallest
+
+
+# Where they were compiled ahead of time (:mod:`.aot`), the module's functions replace these.
+JIT_KERNELS = {"wrist_cosine": wrist_cosine, "assemble": assemble, "score": score}
+wrist_cosine = exported("wrist_cosine", wrist_cosine)
+assemble = exported("assemble", assemble)
+score = exported("score", score)

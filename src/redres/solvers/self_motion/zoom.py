@@ -21,6 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from redres.robots.base import FloatArray
+from redres.solvers.self_motion.aot import exported
 from redres.solvers.self_motion.compiled import HAVE_NUMBA, jit
 
 CostFn = Callable[[FloatArray, np.ndarray], tuple[FloatArray, FloatArray]]
@@ -116,3 +117,8 @@ def keep_best(
             x[i] = trial[i, pick]
             best[i] = value
             kept[i, :] = stands_for[i, pick, :]
+
+
+# Where it was compiled ahead of time (:mod:`.aot`), the module's function replaces this one.
+JIT_KERNELS = {"keep_best": keep_best}
+keep_best = exported("keep_best", keep_best)
