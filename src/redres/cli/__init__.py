@@ -15,7 +15,6 @@ import contextlib
 import os
 import sys
 from collections.abc import Sequence
-from importlib import metadata
 from typing import Any, TextIO
 
 from redres.cli import catalog, compare, plot, run, sweep
@@ -25,8 +24,18 @@ from redres.errors import RedresError
 SUBCOMMAND_MODULES = [run, compare, sweep, catalog, plot]
 
 
+class _VersionAction(argparse.Action):
+    """``--version``, the version looked up only when asked for (not at every command)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: object, **kwargs: object) -> None:
+        sys.stdout.write(f"redres {installed_version()}\n")  # stdout, as argparse's own
+        parser.exit()
+
+
 def installed_version() -> str:
     """The version of the installed distribution (the package's own one in a bare checkout)."""
+    from importlib import metadata  # here: scanning the installed distributions takes ~30 ms
+
     try:
         return metadata.version("redres")
     except metadata.PackageNotFoundError:  # run from a source tree that was never installed
@@ -37,7 +46,7 @@ def installed_version() -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="redres", description="Redundancy resolution of robot manipulators.")
-    parser.add_argument("--version", action="version", version=f"redres {installed_version()}")
+    parser.add_argument("--version", action=_VersionAction, nargs=0, help="print the version")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for module in SUBCOMMAND_MODULES:
         module.register(sub)
