@@ -38,7 +38,7 @@ DESCARTES = (
 
 def _row(
     name: str, scenario: Any, trajectory: np.ndarray, times: list[float], **extra: Any
-) -> dict:
+) -> dict[str, Any]:
     from redres.verify import verify_trajectory
 
     check_box = extra.pop("check_box", True)
@@ -53,6 +53,7 @@ def _row(
         "wall_time_s": statistics.median(times),
         "wall_times_s": times,
         "per_pose_ms": statistics.median(times) / poses * 1e3,
+        "cpu_per_pose_ms": statistics.median(extra.pop("cpu", times)) / poses * 1e3,
         **extra,
     }
 
@@ -63,11 +64,12 @@ def bench_redres(scenario: Any, method: str, repeats: int) -> dict[str, Any]:
 
     problem = spatial_problem(scenario, method)
     redres.resolve(problem, method)  # warm-up: lazy imports, pinocchio model
-    times, result = [], None
+    times, cpu, result = [], [], None
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         result = redres.resolve(problem, method)
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - cpu_start)
     assert result is not None
     uses_box = redres.methods.get_method(method).uses_step_box
     return _row(
@@ -76,6 +78,7 @@ def bench_redres(scenario: Any, method: str, repeats: int) -> dict[str, Any]:
         result.trajectory,
         times,
         check_box=uses_box,
+        cpu=cpu,
         met=f"{result.solved_poses}/{result.n_poses}",
         evaluations=result.function_evaluations,
     )
@@ -96,14 +99,20 @@ def bench_drake(scenario: Any, repeats: int) -> dict[str, Any]:
     except NotImplementedError as error:
         return {"method": "Drake IK + SNOPT", "skipped": str(error)}
     drake.solve()  # warm-up
-    times, runs = [], []
+    times, cpu, runs = [], [], []
     for _ in range(repeats):
         trajectory, wall, solved = drake.solve()
         times.append(wall)
+        cpu.append(drake.cpu_s)
         runs.append((trajectory, solved))
     trajectory, solved = runs[-1]
     return _row(
-        "Drake IK + SNOPT", scenario, trajectory, times, met=f"{solved}/{problem.n_poses} (SNOPT)"
+        "Drake IK + SNOPT",
+        scenario,
+        trajectory,
+        times,
+        cpu=cpu,
+        met=f"{solved}/{problem.n_poses} (SNOPT)",
     )
 
 
@@ -134,21 +143,24 @@ def bench_rtb(scenario: Any, repeats: int) -> dict[str, Any]:
 def table(rows: list[dict[str, Any]]) -> str:
     drake = next((r for r in rows if r["method"].startswith("Drake") and "skipped" not in r), None)
     lines = [
-        "| tool | met | verified | Σ|Δq| [rad] | total / Drake | per pose [ms] | time / Drake |",
-        "|---|---|---|---|---|---|---|",
+        "| tool | met | verified | Σ|Δq| [rad] | total / Drake | per pose [ms] | time / Drake "
+        "| CPU per pose [ms] | CPU / Drake |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
         if "skipped" in row:
-            lines.append(f"| {row['method']} | – | – | – | – | – | – ({row['skipped']}) |")
+            lines.append(f"| {row['method']} | – | – | – | – | – | – | – | – ({row['skipped']}) |")
             continue
-        total_ratio = time_ratio = "–"
+        total_ratio = time_ratio = cpu_ratio = "–"
         if drake is not None:
             total_ratio = f"{row['total_l1_rad'] / drake['total_l1_rad']:.4f}"
             time_ratio = f"{row['per_pose_ms'] / drake['per_pose_ms']:.2f}x"
+            cpu_ratio = f"{row['cpu_per_pose_ms'] / drake['cpu_per_pose_ms']:.2f}x"
         verified = "yes" if row["verified"] else "no: " + "; ".join(row["failures"])
         lines.append(
             f"| {row['method']} | {row.get('met', '–')} | {verified} | {row['total_l1_rad']:.4f} | "
-            f"{total_ratio} | {row['per_pose_ms']:.2f} | {time_ratio} |"
+            f"{total_ratio} | {row['per_pose_ms']:.2f} | {time_ratio} | "
+            f"{row['cpu_per_pose_ms']:.2f} | {cpu_ratio} |"
         )
     return "\n".join(lines)
 

@@ -116,6 +116,7 @@ class DrakeIk:
         self.indices = [plant.GetJointByName(n, model).position_start() for n in chain.joint_names]
         self.tip = plant.GetFrameByName(chain.tip_link, model)
         self.problem = problem
+        self.cpu_s = 0.0  # CPU time of the last solve [s]
 
     @staticmethod
     def _joint_frame_in_child(plant: Any, model: Any, name: str) -> np.ndarray:
@@ -142,7 +143,7 @@ class DrakeIk:
         q = np.array(problem.initial_joints, dtype=float)
         rows = [q.copy()]
         met = 0
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         for target in problem.targets:
             ik = InverseKinematics(self.plant, self.plant_context, with_joint_limits=False)
             x = ik.q()
@@ -186,6 +187,7 @@ class DrakeIk:
             met += int(result.is_success())
             q = np.asarray(result.GetSolution(x))[idx]
             rows.append(q.copy())
+        self.cpu_s = time.process_time() - cpu
         return np.array(rows), time.perf_counter() - start, met
 
 
