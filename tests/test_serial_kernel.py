@@ -86,3 +86,19 @@ def test_kernel_and_numpy_pattern_search_agree_on_a_few_poses() -> None:
 
     check = verify_trajectory(scenario, fast.trajectory, expect_complete=False)
     assert check.ok and check.poses_checked == 3
+
+
+def test_a_problem_the_kernel_does_not_state_takes_the_numpy_path(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    problem = panda()
+    step = problem.step(2, problem.initial_joints)
+    assert serial_kernel.pack_serial(step) is not None
+    original = SpatialProblem.constraints
+
+    def with_an_extra_term(self: SpatialProblem, q: np.ndarray, target: np.ndarray) -> np.ndarray:
+        c = original(self, q, target)
+        return np.concatenate([c, -np.ones(c.shape[:-1] + (1,))], axis=-1)
+
+    monkeypatch.setattr(SpatialProblem, "constraints", with_an_extra_term)
+    assert serial_kernel.pack_serial(step) is None

@@ -285,8 +285,28 @@ def evaluate_serial(x, data_f, data_i, c):
 
 
 def pack_serial(step: Any) -> tuple[FloatArray, np.ndarray] | None:
-    """The kernel's arrays for a spatial step problem, or None when it has other obstacles
-    than spheres and capsules (those take the NumPy path)."""
+    """The kernel's arrays for a spatial step problem, or None where the kernel does not state
+    the same problem: other obstacles than spheres and capsules, or constraints that differ
+    from :meth:`SpatialProblem.constraints` at the previous pose's joints (a guard against the
+    problem gaining terms the kernel does not know). Those take the NumPy path."""
+    try:
+        packed = _pack(step)
+    except AttributeError:  # the problem no longer has the capsule fields packed here
+        return None
+    if packed is None:
+        return None
+    data_f, data_i = packed
+    q = np.asarray(step.q_prev, dtype=float)
+    expected = np.asarray(step.problem.constraints(q[None], step.target)[0])
+    c = np.empty(int(serial_constraint_total(data_i)) + int(serial_scratch(data_i)))
+    evaluate_serial(q, data_f, data_i, c)
+    m = int(serial_constraint_total(data_i))
+    if expected.shape != (m,) or not np.allclose(c[:m], expected, rtol=0.0, atol=1e-9):
+        return None
+    return packed
+
+
+def _pack(step: Any) -> tuple[FloatArray, np.ndarray] | None:
     from redres.problem import NORM_CODES
     from redres.spatial.obstacles import CapsuleObstacle, SphereObstacle
 
