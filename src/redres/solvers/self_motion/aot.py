@@ -25,6 +25,7 @@ import importlib.util
 import os
 import platform
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
@@ -129,7 +130,9 @@ def exported(name: str, jit_function: Callable[..., Any]) -> Callable[..., Any]:
 
 def build(folder: Path | None = None) -> Path:
     """Compile the kernels into ``folder`` (default :func:`cache_dir`); the module's path."""
-    from numba.pycc import CC
+    with warnings.catch_warnings():  # pycc is "pending deprecation" since numba 0.57
+        warnings.simplefilter("ignore")
+        from numba.pycc import CC
 
     from redres.solvers.self_motion import compiled, kernel, zoom
 
