@@ -11,7 +11,7 @@ import math
 import os
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from redres.cli import main
@@ -59,11 +59,16 @@ def reachable_scenarios(draw: st.DrawFn) -> str:
     ]
     if draw(st.booleans()):
         center = [draw(st.floats(-0.6, 0.6)), draw(st.floats(-0.6, 0.6))]
+        radius = draw(st.floats(0.01, 0.1))
+        # A scene whose obstacle swallows the base or the whole path is refused at load time
+        # (redres.planar.scene_check, tested on its own): not a scenario to solve.
+        assume(math.hypot(*center) >= radius)
+        assume(any(math.hypot(p[0] - center[0], p[1] - center[1]) >= radius for p in poses))
         links = draw(st.lists(st.integers(1, n), min_size=1, max_size=2, unique=True))
         lines += [
             "[[obstacles]]",
             f"center = {center!r}",
-            f"radius = {draw(st.floats(0.01, 0.1))!r}",
+            f"radius = {radius!r}",
             "[clearance]",
             "min_distance = 0.01",
             f"control_points = {[[k, 0.5] for k in links]!r}",

@@ -216,8 +216,11 @@ def test_box_lines_only_for_methods_that_impose_the_box(run_dir: Path) -> None:
             if len(set(line.get_ydata())) == 1 and float(line.get_ydata()[0]) in boxes
         )
 
+    assert geo.summary["step_box_imposed"] is True  # the run's plan, in summary.json
     assert box_lines_drawn(joints_figure(geo)) == 4  # pattern_search: q1..q4
-    free = dataclasses.replace(geo, method="gradient_projection")
+    # A run whose plan did not impose the box (gradient_projection never does).
+    summary = {**geo.summary, "step_box_imposed": False}
+    free = dataclasses.replace(geo, method="gradient_projection", summary=summary)
     figure = joints_figure(free)
     assert box_lines_drawn(figure) == 0
     assert [t.get_text() for t in figure.axes[1].texts] == [

@@ -17,9 +17,10 @@ what this module declares works on both.
 
 from __future__ import annotations
 
+import dataclasses
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 
@@ -64,6 +65,12 @@ class Problem(ABC):
     """
 
     kind: ClassVar[str]
+    serial_chain_packable: ClassVar[bool] = False
+    """Its robot is a serial chain the compiled serial-chain evaluation can pack
+    (:mod:`redres.solvers.pattern_search.serial_kernel` checks the obstacles and the numbers)."""
+    loads_compiled_code: ClassVar[bool] = False
+    """Its evaluations load compiled code on first use (a spatial arm's pinocchio model), so a
+    run loads it before the solve (:mod:`redres.kernel_load`)."""
     robot: Robot
     targets: FloatArray
     initial_joints: FloatArray
@@ -123,6 +130,14 @@ class Problem(ABC):
         """Clearances ``(c,)`` [m] and their Jacobian ``(c, n)`` [m/rad] at one configuration,
         in the order of :meth:`clearances`."""
 
+    def first_order(
+        self, q: FloatArray, target: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Task residual, task Jacobian, clearances and their Jacobian at one configuration
+        (a kind may compute the four in one pass)."""
+        clearances, jacobian = self.clearance_jacobian(q)
+        return self.task_residual(q, target), self.task_jacobian(q), clearances, jacobian
+
     def reach_shortfall(self, target: FloatArray) -> float:
         """How far [m] the target lies outside the arm's reach (0 if inside or unknown)."""
         return 0.0
@@ -151,6 +166,12 @@ class Problem(ABC):
         """The parametrisation of the arm's self-motion, where the kind provides one
         (``None``: methods that need it refuse the problem)."""
         return None
+
+    def first_poses(self, count: int) -> Problem:
+        """The same problem over its first ``count`` poses only."""
+        # Every concrete problem is a frozen dataclass (module docstring).
+        shorter: Problem = dataclasses.replace(cast(Any, self), targets=self.targets[:count])
+        return shorter
 
     def search_box(self, q_prev: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Bounds of the step: joint limits intersected with ``q_prev ± step_bounds`` [rad]."""

@@ -17,6 +17,7 @@ from typing import Any
 from redres.io.atomic import write_text_atomic
 from redres.io.summary import summary_dict, summary_json
 from redres.io.trajectory import steps_csv, write_trajectory
+from redres.kernel_load import load_kernels, with_timings
 from redres.kinds import kind_of
 from redres.methods import check_method_kind, plan_run, resolve
 from redres.plan import RunPlan
@@ -153,14 +154,15 @@ def run_scenario(
             copied[0] = True
         write_outputs(folder, run)
 
+    # Compiled kernels are loaded before the solve and timed apart (summary: load_time_s).
+    load_time_s = load_kernels(problem, plan.method, plan.options, plan.seed)
+
     def make_run(result: Result) -> Run:
+        if result.plan is None:  # a checkpoint's partial result: the run's plan all the same
+            result = dataclasses.replace(result, plan=plan)
         result, verification = checked(scenario, result, plan)
-        return Run(
-            scenario,
-            result,
-            verification,
-            summary_dict(scenario, result, verification, options_dict),
-        )
+        summary = summary_dict(scenario, result, verification, options_dict)
+        return Run(scenario, result, verification, with_timings(summary, load_time_s))
 
     def on_step(partial: Result) -> None:
         if on_progress is not None:

@@ -38,6 +38,8 @@ def summary_dict(
         # planar: what kept d0, where the minimum is, and the whole links' own minimum
         **kind_of(scenario).clearance_summary(scenario, result.trajectory),
         "max_step_box_ratio": verification.max_step_ratio,
+        # from the run's plan: whether the step box was imposed, and so checked
+        "step_box_imposed": None if result.plan is None else result.plan.imposes_step_box,
         "function_evaluations": result.function_evaluations,
         "wall_time_s": result.wall_time_s,
         "verified": verification.ok,

@@ -52,7 +52,7 @@ def joints_figure(geo: RunGeometry) -> Figure:
                 poses[1:], steps_deg[:, j], color=colors[j], linewidth=1.2, marker=marker, ms=3
             )
     bounds = geo.scenario.solver.step_bounds
-    if bounds is not None and not uses_step_box(geo.method, geo.summary.get("options")):
+    if bounds is not None and not uses_step_box(geo.summary):
         bottom.text(
             1.02,
             1.0,
@@ -105,24 +105,12 @@ def joints_figure(geo: RunGeometry) -> Figure:
     return figure
 
 
-def uses_step_box(method: str, options: dict[str, Any] | None = None) -> bool:
-    """Whether ``method`` run with ``options`` (the summary's) imposes the per-step box; an
-    unknown or empty name: assume it does (the box lines are drawn, as before)."""
-    from redres.errors import RedresError
-    from redres.methods import get_method, make_options
-
-    if not method:
-        return True
-    try:
-        spec: Any = get_method(method)
-        if hasattr(spec, "imposes_step_box"):  # the rule may depend on the options
-            try:
-                return bool(spec.imposes_step_box(make_options(method, options or {})))
-            except RedresError:
-                return bool(spec.default_imposes_step_box)
-        return bool(spec.uses_step_box)
-    except RedresError:
-        return True
+def uses_step_box(summary: dict[str, Any]) -> bool:
+    """Whether the run imposed the per-step box, as its plan said (``summary.json``'s
+    ``step_box_imposed``); a summary without it (an older folder): assume it did (the box
+    lines are drawn, as before)."""
+    imposed = summary.get("step_box_imposed")
+    return True if imposed is None else bool(imposed)
 
 
 def box_lines(bounds: Sequence[float]) -> list[tuple[list[int], float]]:

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,10 +37,11 @@ from redres.methods import Method, RunSettings, register
 from redres.problem import step_norm
 from redres.result import Result, Status, StepRecord, all_met_message
 from redres.robots.base import FloatArray
-from redres.spatial.ik import solve_ik
-from redres.spatial.problem import SpatialProblem
 from redres.spatial.rotations import quaternion_to_matrix
 from redres.strategy import StepOutcome, describe_step
+
+if TYPE_CHECKING:  # loaded with the first spatial problem, not with redres
+    from redres.spatial.problem import SpatialProblem
 
 _HOMOTOPY_STAGES = 12
 _IK_MARGIN = 0.5  # nodes must meet the task to half its tolerance (the rest is rounding slack)
@@ -100,6 +102,8 @@ def _start_nodes(
     All grid values at once: joint r is moved from :math:`q_0[r]` to its grid value in
     ``_HOMOTOPY_STAGES`` equal stages, the other joints re-solved after each.
     """
+    from redres.spatial.ik import solve_ik  # with the first spatial problem
+
     chain = problem.spatial_chain
     q0 = np.asarray(problem.initial_joints, dtype=float)
     rot, pos = chain.tip_transform(q0)
@@ -245,6 +249,8 @@ def _pose_layer(
 ) -> tuple[FloatArray, np.ndarray, int]:
     """IK of pose ``index`` (0-based) from every start, the redundant joint held: the layer's
     configurations, which of them meet the pose and keep d0, and IK iterations per start."""
+    from redres.spatial.ik import solve_ik  # with the first spatial problem
+
     target = problem.targets[index]
     result = solve_ik(
         problem.spatial_chain,

@@ -18,6 +18,14 @@ from redres.problem import Problem
 from redres.robots.base import FloatArray
 
 
+def first_order(
+    problem: Problem, q: FloatArray, target: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """:func:`task_error`, :func:`task_jacobian` and :func:`clearance_jacobian` at one q, in
+    one pass where the problem has one (:meth:`~redres.problem.Problem.first_order`)."""
+    return problem.first_order(q, target)
+
+
 def task_error(problem: Problem, q: FloatArray, target: FloatArray) -> FloatArray:
     """Signed task residual ``(m,)`` of the problem's first-order model
     (:meth:`~redres.problem.Problem.task_residual`)."""

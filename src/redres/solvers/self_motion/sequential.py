@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
-from scipy.optimize import minimize
 
 from redres.planar.problem import PlanarProblem
 from redres.problem import StepProblem
@@ -172,6 +171,8 @@ class SelfMotionStepSolver:
         edge = float(np.max(hi - lo)) / opts.random_samples ** (1.0 / r)
         first = np.unravel_index(int(order[0]), samples.cost.shape)
         best_q, best_cost, iterations = samples.q[first], float(flat[order[0]]), 0
+        from scipy.optimize import minimize  # only here: scipy.optimize is slow to import
+
         for index in order:
             start, side = params[index // 2], np.array(index % 2)
 
