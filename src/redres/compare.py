@@ -29,13 +29,10 @@ from redres.io.atomic import write_text_atomic
 from redres.io.json_text import json_text
 from redres.io.trajectory import read_trajectory
 from redres.methods import get_method, method_names
+from redres.result_folder import RUN_FILES, ResultFolder
 from redres.runner import run_scenario
 from redres.scenario import Scenario
 from redres.verify import verify_trajectory
-
-# What run_scenario writes into a method's folder; removed before the method runs so that a
-# method that now fails early cannot leave an earlier run's files to be read as its own.
-RUN_FILES = ("trajectory.csv", "steps.csv", "summary.json")
 
 
 @dataclass(frozen=True)
@@ -127,12 +124,13 @@ def compare_method(
     the defaults for the others, as :func:`redres.runner.run_scenario` does).
     """
     uses_box = get_method(method).uses_step_box
+    # A method that now fails early must not leave an earlier run's files to be read as its own.
     for name in RUN_FILES:
         (out_dir / name).unlink(missing_ok=True)
     start = time.perf_counter()
     try:
         run = run_scenario(scenario, method, options, out_dir=out_dir, keep_going=keep_going)
-        trajectory = read_trajectory(out_dir / "trajectory.csv")
+        trajectory = read_trajectory(ResultFolder(out_dir).trajectory_file)
         check = verify_trajectory(scenario, trajectory, check_box=uses_box)
     except Exception as error:  # a crashing method is a row of the comparison, not its end
         return error_row(scenario, method, out_dir, error, time.perf_counter() - start)

@@ -95,3 +95,14 @@ class OptionError(RedresError, ValueError):
 
 class OutputError(RedresError):
     """The result folder cannot be created or written."""
+
+
+class FolderBusyError(OutputError):
+    """Another run holds the result folder's lock (the message names its pid and host)."""
+
+
+class OutputWriteError(OutputError):
+    """Writing a run's files failed mid-way (full disk, read-only file system).
+
+    The folder keeps its previous complete set of files; the CLI exits with code 3.
+    """

@@ -11,8 +11,9 @@ from pathlib import Path
 from typing import Literal
 
 from redres.errors import RedresError
+from redres.result_folder import MARKERS, ResultFolder
 
-RESULT_FILES = ("trajectory.csv", "summary.json", "scenario.toml")
+RESULT_FILES = MARKERS
 """Files ``redres run`` writes; any of them marks a result folder."""
 SWEEP_FILES = ("sweep.csv", "sweep.json")
 """Files ``redres sweep`` writes; either marks a sweep folder."""
@@ -53,7 +54,7 @@ def folder_kind(folder: str | os.PathLike[str]) -> Literal["run", "compare"]:
             held["compare"].append(child.name)
         elif any((child / name).is_file() for name in SWEEP_FILES):
             held["sweep"].append(child.name)
-        elif (child / "trajectory.csv").is_file():
+        elif ResultFolder(child).trajectory_file.is_file():
             held["result"].append(child.name)
     kinds = [_some_folders(kind, names) for kind, names in held.items() if names]
     held_text = f"; it holds {', '.join(kinds)}: name one of them" if kinds else ""

@@ -24,6 +24,7 @@ from typing import Any
 from redres.errors import MissingExtraError, RedresError
 from redres.folders import RESULT_FILES, folder_kind
 from redres.io.atomic import write_text_atomic
+from redres.result_folder import SCENARIO, ResultFolder
 
 CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto;
@@ -107,7 +108,7 @@ def write_report(folder: str | os.PathLike[str], out: str | os.PathLike[str] | N
 
 def run_page(folder: Path) -> str:
     """The page of one result folder."""
-    summary = _read_json(folder / "summary.json")
+    summary = ResultFolder(folder).read_summary()
     title = f"redres report: {summary.get('scenario', folder.name)} - {summary.get('method', '')}"
     parts = [f"<h1>{_e(title)}</h1>", _verdict(summary), "<h2>Summary</h2>"]
     parts.append(summary_table(summary))
@@ -124,12 +125,12 @@ def compare_page(folder: Path) -> str:
     from redres.plots.compare_plot import method_folders
 
     methods = method_folders(folder)
-    scenario_name = _read_json(methods[0] / "summary.json").get("scenario", folder.name)
+    scenario_name = ResultFolder(methods[0]).read_summary().get("scenario", folder.name)
     title = f"redres comparison: {scenario_name}"
     parts = [f"<h1>{_e(title)}</h1>", "<h2>Comparison</h2>", comparison_table(folder)]
     parts.extend(_pictures(folder, [("compare.png", _draw_compare)]))
     for method_dir in methods:
-        summary = _read_json(method_dir / "summary.json")
+        summary = ResultFolder(method_dir).read_summary()
         parts.append(f"<h2>{_e(method_dir.name)}</h2>")
         parts.append(_verdict(summary))
         parts.append(summary_table(summary))
@@ -285,8 +286,8 @@ def _figure(path: Path, caption: str) -> str:
 
 
 def _scenario_text(folder: Path) -> str:
-    toml = folder / "scenario.toml"
-    text = toml.read_text(encoding="utf-8") if toml.is_file() else "(no scenario.toml)"
+    toml = ResultFolder(folder).scenario_file
+    text = toml.read_text(encoding="utf-8") if toml.is_file() else f"(no {SCENARIO})"
     return f"<pre>{_e(text)}</pre>"
 
 

@@ -10,17 +10,22 @@ import dataclasses
 import os
 import time
 from collections.abc import Callable, Mapping
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from redres.io.atomic import write_text_atomic
+import numpy as np
+
+from redres.io.atomic import write_bytes_atomic
 from redres.io.summary import summary_dict, summary_json
-from redres.io.trajectory import steps_csv, write_trajectory
+from redres.io.trajectory import steps_csv, trajectory_csv
 from redres.methods import get_method, make_options, resolve
 from redres.problem import build_problem
 from redres.result import Result, Status
+from redres.result_folder import OWNED, STEPS, SUMMARY, TRAJECTORY, ResultFolder
 from redres.scenario import Scenario
+from redres.scenario_copy import scenario_copy
 from redres.spatial.scenario import SpatialScenario
 from redres.verify import Verification, verify_result
 
@@ -75,34 +80,29 @@ def settings_header(scenario: Scenario, method: str, own_options: bool) -> str:
 def write_scenario_copy(
     out_dir: Path, scenario: Scenario, method: str, own_options: bool = True
 ) -> None:
-    """Write the scenario's TOML (and its poses CSV) into the result folder as ``scenario.toml``.
+    """Write the scenario copy (``scenario.toml`` and its ``inputs/``) into ``out_dir`` alone.
 
-    With it a result folder is self-contained: ``redres plot`` and ``redres report`` rebuild
-    the scenario from the folder alone. When ``method`` is not the file's own, a comment at the
-    top says which method ran.
+    :func:`run_scenario` writes the copy together with the run's files, as one set; this is
+    for a folder that only needs the scenario (see :mod:`redres.scenario_copy`).
     """
     header = settings_header(scenario, method, own_options)
-    if isinstance(scenario, SpatialScenario):
-        from redres.spatial.running import write_spatial_scenario_copy
+    for name, data in scenario_copy(scenario, header, OWNED).items():
+        write_bytes_atomic(Path(out_dir) / name, data)
 
-        write_spatial_scenario_copy(out_dir, scenario, header)
-        return
-    write_text_atomic(out_dir / "scenario.toml", header + scenario.text)
-    if scenario.poses_file is not None:
-        for line in scenario.text.splitlines():
-            key, _, value = line.partition("=")
-            if key.strip() == "file":
-                relative = value.split("#")[0].strip().strip("\"'")
-                if not Path(relative).is_absolute():
-                    source = Path(scenario.poses_file).read_text(encoding="utf-8")
-                    write_text_atomic(out_dir / relative, source)
+
+def run_files(run: Run) -> dict[str, bytes]:
+    """``trajectory.csv``, ``steps.csv`` and ``summary.json`` of ``run``, as bytes."""
+    return {
+        TRAJECTORY: trajectory_csv(np.asarray(run.result.trajectory, dtype=float)).encode(),
+        STEPS: steps_csv(run.result.steps).encode("utf-8"),
+        SUMMARY: summary_json(run.summary).encode("utf-8"),
+    }
 
 
 def write_outputs(out_dir: Path, run: Run) -> None:
-    """Write ``trajectory.csv``, ``steps.csv`` and ``summary.json`` atomically."""
-    write_trajectory(out_dir / "trajectory.csv", run.result.trajectory)
-    write_text_atomic(out_dir / "steps.csv", steps_csv(run.result.steps))
-    write_text_atomic(out_dir / "summary.json", summary_json(run.summary))
+    """Write ``trajectory.csv``, ``steps.csv`` and ``summary.json``, each atomically."""
+    for name, data in run_files(run).items():
+        write_bytes_atomic(Path(out_dir) / name, data)
 
 
 def run_scenario(
@@ -117,10 +117,13 @@ def run_scenario(
     """Solve ``scenario`` with ``method`` (default: the scenario's), verify, and write files.
 
     With ``out_dir``, partial outputs are written at most every ``CHECKPOINT_INTERVAL_S`` while
-    the method runs, so an interrupted run leaves its last complete state on disk.
+    the method runs, so an interrupted run leaves its last complete state on disk. The folder
+    is locked for the run (a second run on it raises :class:`~redres.errors.FolderBusyError`)
+    and each write replaces its whole set of files at once (:class:`ResultFolder`), so the
+    scenario copy, trajectory, records and summary always belong to the same run.
     """
     method = method or scenario.solver.method
-    spec = get_method(method)
+    get_method(method)  # an unknown name fails before any work
     problem = None
     if isinstance(scenario, SpatialScenario):  # refuse unsupported methods before any work
         from redres.spatial.running import spatial_problem
@@ -132,22 +135,45 @@ def run_scenario(
         else (scenario.solver.options if method == scenario.solver.method else {})
     )
     opts = make_options(method, opts_source)
+    folder = None if out_dir is None else ResultFolder(out_dir)
+    with nullcontext() if folder is None else folder.locked():
+        if folder is not None:
+            urdf = getattr(scenario.robot, "urdf_path", None)
+            folder.check_inputs((scenario.source, scenario.poses_file, urdf))
+        return _solve_and_write(
+            scenario, method, opts, options is None, problem, folder, keep_going, on_progress
+        )
+
+
+def _solve_and_write(
+    scenario: Scenario,
+    method: str,
+    opts: Any,
+    own_options: bool,
+    problem: Any,
+    folder: ResultFolder | None,
+    keep_going: bool,
+    on_progress: Callable[[Result], None] | None,
+) -> Run:
+    """The solve of :func:`run_scenario`, with checkpoints into ``folder`` (locked)."""
+    spec = get_method(method)
     options_dict = options_as_dict(opts)
     # A method that can impose the box on request (use_step_box) is checked against it then.
     check_box = bool(getattr(opts, "use_step_box", spec.uses_step_box))
-    last_write = [time.monotonic()]
-    folder = None if out_dir is None else Path(out_dir)
-    copied = [False]
+    # scenario.toml goes with the first outputs, not before the solve: a run that fails
+    # before its first pose (a missing extra, a refused arm) leaves the folder as it was.
+    copy: dict[str, bytes] = {}
+    # A checkpoint verifies the whole partial trajectory, so its cost grows with the poses
+    # solved; spacing checkpoints by four times their cost keeps them under a fifth of the run.
+    next_write, interval = [time.monotonic() + CHECKPOINT_INTERVAL_S], [CHECKPOINT_INTERVAL_S]
 
     def write(run: Run) -> None:
         if folder is None:
             return
-        # scenario.toml goes with the first outputs, not before the solve: a run that fails
-        # before its first pose (a missing extra, a refused arm) leaves the folder as it was.
-        if not copied[0]:
-            write_scenario_copy(folder, scenario, method, own_options=options is None)
-            copied[0] = True
-        write_outputs(folder, run)
+        if not copy:
+            header = settings_header(scenario, method, own_options)
+            copy.update(scenario_copy(scenario, header, OWNED))
+        folder.replace({**copy, **run_files(run)})
 
     def make_run(result: Result) -> Run:
         result, verification = checked(scenario, result, check_box)
@@ -161,14 +187,16 @@ def run_scenario(
     def on_step(partial: Result) -> None:
         if on_progress is not None:
             on_progress(partial)
-        if folder is not None and time.monotonic() - last_write[0] >= CHECKPOINT_INTERVAL_S:
+        if folder is not None and time.monotonic() >= next_write[0]:
+            started = time.monotonic()
             stopped = dataclasses.replace(
                 partial,
                 status=Status.INTERRUPTED,
                 message=f"in progress: {len(partial.steps)} of {partial.n_poses} poses",
             )
             write(make_run(stopped))
-            last_write[0] = time.monotonic()
+            interval[0] = max(CHECKPOINT_INTERVAL_S, 4.0 * (time.monotonic() - started))
+            next_write[0] = time.monotonic() + interval[0]
 
     result = resolve(
         build_problem(scenario) if problem is None else problem,
@@ -185,13 +213,5 @@ def run_scenario(
 
 def load_result_dir(folder: str | os.PathLike[str]) -> tuple[Scenario, Any, dict[str, Any]]:
     """Read back a result folder: its scenario, trajectory ``(k + 1, n)`` and summary."""
-    import json
-
-    from redres.io.trajectory import read_trajectory
-    from redres.scenario_file import load_scenario
-
-    path = Path(folder)
-    scenario = load_scenario(path / "scenario.toml")
-    trajectory = read_trajectory(path / "trajectory.csv")
-    summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
+    scenario, trajectory, summary = ResultFolder(folder).read(need_summary=True)
     return scenario, trajectory, summary

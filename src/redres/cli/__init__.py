@@ -4,8 +4,9 @@ One module per subcommand family, each with ``register(subparsers)`` that adds i
 sets ``handler`` on them; this module assembles them and maps errors to exit codes.
 
 Exit codes: 0 every pose met, 1 the solve stopped at a pose it could not meet (files still
-written), 2 invalid input, 130 interrupted (SIGINT or SIGTERM; the files hold the poses solved
-before).
+written), 2 invalid input (or a result folder another run holds), 3 the result files could not
+be written (full disk, read-only; the folder keeps its previous files), 130 interrupted (SIGINT
+or SIGTERM; the files hold the poses solved before).
 """
 
 from __future__ import annotations
@@ -19,8 +20,9 @@ from importlib import metadata
 from typing import Any, TextIO
 
 from redres.cli import catalog, compare, plot, run, sweep
-from redres.cli.common import EXIT_INPUT, EXIT_INTERRUPTED, Parser
-from redres.errors import RedresError
+from redres.cli.common import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_WRITE, Parser
+from redres.cli.signals import stop_requested
+from redres.errors import OutputWriteError, RedresError
 
 SUBCOMMAND_MODULES = [run, compare, sweep, catalog, plot]
 
@@ -88,10 +90,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         code: int = args.handler(args)
         return code
+    except OutputWriteError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_WRITE
     except RedresError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception:
+        if not stop_requested():
+            raise
+        # The interrupt arrived inside a library that wrapped it (numba compiling a kernel).
         print("error: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:

@@ -4,19 +4,18 @@ from __future__ import annotations
 
 import argparse
 import os
-import signal
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from types import FrameType
 
+from redres.cli.signals import stop_on_signals
 from redres.errors import OutputError, ScenarioError, UnknownNameError
 from redres.methods import METHODS, method_names
 from redres.scenario import Scenario
 from redres.scenario_file import load_scenario
 
-EXIT_OK, EXIT_UNMET, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_UNMET, EXIT_INPUT, EXIT_WRITE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class Parser(argparse.ArgumentParser):
@@ -78,15 +77,16 @@ def note_no_step_box(scenario: Scenario, method: str) -> None:
 
 @contextmanager
 def output_folder(path: Path) -> Iterator[Path]:
-    """:func:`prepare_out_dir`, and the folder removed again if this command created it and an
-    error left it empty: bad input leaves nothing behind."""
-    created = not path.exists()
+    """:func:`prepare_out_dir`, and the folders this command created (the folder and any new
+    parents) removed again if an error left them empty: bad input leaves nothing behind."""
+    created = [folder for folder in (path, *path.parents) if not folder.exists()]
     prepare_out_dir(path)
     try:
         yield path
     except BaseException:
-        if created and path.is_dir() and not any(path.iterdir()):
-            path.rmdir()
+        for folder in created:  # deepest first
+            if folder.is_dir() and not any(folder.iterdir()):
+                folder.rmdir()
         raise
 
 
@@ -103,15 +103,8 @@ def prepare_out_dir(path: Path) -> Path:
     return path
 
 
-def _interrupt(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
-
-
 @contextmanager
 def sigterm_as_interrupt() -> Iterator[None]:
-    """Turn SIGTERM into KeyboardInterrupt, so a killed run stops like Ctrl-C does."""
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
+    """SIGTERM (and SIGINT) stop a run like Ctrl-C does, within a second (:mod:`.signals`)."""
+    with stop_on_signals():
         yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)

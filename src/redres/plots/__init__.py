@@ -24,9 +24,10 @@ from redres.plots.data import RunGeometry, geometry, load_geometry
 from redres.plots.joints import joints_figure, write_joints_plot
 from redres.plots.motion import motion_gif_bytes, write_motion_gif
 from redres.plots.sweep_plot import sweep_figure, write_sweep_plot
+from redres.result_folder import PICTURES
 from redres.spatial.scenario import SpatialScenario
 
-RUN_PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif")
+RUN_PICTURES = PICTURES
 """The files :func:`write_plots` writes into a result folder."""
 
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -197,25 +196,12 @@ def load_geometry(folder: str | os.PathLike[str], default_method: str = "") -> R
         folder: the result folder.
         default_method: method name to show when the folder has no summary naming one.
     """
-    import json
+    from redres.result_folder import ResultFolder
 
-    from redres.io.trajectory import read_trajectory
-    from redres.scenario_file import load_scenario
-
-    path = Path(folder)
-    for name in ("scenario.toml", "trajectory.csv"):
-        if not (path / name).is_file():
-            raise RedresError(f"{path}: not a result folder (no {name})")
-    summary: dict[str, Any] = {}
-    if (path / "summary.json").is_file():
-        try:
-            summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
-        except json.JSONDecodeError as error:
-            raise RedresError(f"{path / 'summary.json'}: invalid JSON: {error}") from None
-    scenario = load_scenario(path / "scenario.toml")
+    scenario, trajectory, summary = ResultFolder(folder).read()
     if not summary.get("method") and default_method:
         summary["method"] = default_method
-    return geometry(scenario, read_trajectory(path / "trajectory.csv"), summary)
+    return geometry(scenario, trajectory, summary)
 
 
 def drawn_poses(n_solved: int, max_drawn: int = 24) -> list[int]:

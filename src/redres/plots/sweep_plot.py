@@ -20,6 +20,7 @@ from redres.io.atomic import write_bytes_atomic
 from redres.options import toml_value
 from redres.plots import style
 from redres.plots.backend import new_figure, png_bytes
+from redres.result_folder import ResultFolder
 from redres.scenario_file import load_scenario
 
 if TYPE_CHECKING:
@@ -55,7 +56,7 @@ def load_sweep(folder: str | os.PathLike[str]) -> SweepTable:
     # Every run of a sweep solves the same scenario; the first folder with its copy gives d0.
     d0 = 0.0
     for row in rows:
-        copy = root / Path(row["out_dir"]).name / "scenario.toml"
+        copy = ResultFolder(root / Path(row["out_dir"]).name).scenario_file
         if copy.is_file():
             d0 = load_scenario(copy).clearance.min_distance
             break

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 from redres.errors import UnsupportedRobotError
-from redres.io.atomic import write_text_atomic
+from redres.io.atomic import write_bytes_atomic
+from redres.scenario_copy import scenario_copy
 from redres.spatial.problem import SpatialProblem, build_spatial_problem
 from redres.spatial.scenario import SpatialScenario
 from redres.spatial.scenario_file import SPATIAL_METHODS
@@ -28,36 +28,10 @@ def spatial_problem(scenario: SpatialScenario, method: str) -> SpatialProblem:
 
 
 def write_spatial_scenario_copy(out_dir: Path, scenario: SpatialScenario, header: str = "") -> None:
-    """``scenario.toml`` (``header`` + the text) plus the files it names relatively (URDF,
-    poses CSV) into ``out_dir``.
+    """``scenario.toml`` (``header`` + the text) plus the URDF and poses CSV it names by a
+    relative path, copied into ``out_dir/inputs/`` (:mod:`redres.scenario_copy`).
 
     A ``package = ...`` URDF needs no copy: it is found again from the installed package.
     """
-    write_text_atomic(out_dir / "scenario.toml", header + scenario.text)
-    key, value = scenario.robot.source_key
-    if key == "file" and not Path(value).is_absolute():
-        target = out_dir / value
-        target.parent.mkdir(parents=True, exist_ok=True)
-        if Path(scenario.robot.urdf_path).resolve() != target.resolve():
-            shutil.copyfile(scenario.robot.urdf_path, target)
-    if scenario.poses_file is not None:
-        for line in _path_table_lines(scenario.text):
-            name, _, raw = line.partition("=")
-            if name.strip() == "file":
-                relative = raw.split("#")[0].strip().strip("\"'")
-                if not Path(relative).is_absolute():
-                    text = Path(scenario.poses_file).read_text(encoding="utf-8")
-                    write_text_atomic(out_dir / relative, text)
-
-
-def _path_table_lines(text: str) -> list[str]:
-    """The lines of the ``[path]`` table of a TOML text."""
-    lines, inside = [], False
-    for line in text.splitlines():
-        stripped = line.strip()
-        if stripped.startswith("["):
-            inside = stripped == "[path]"
-            continue
-        if inside:
-            lines.append(line)
-    return lines
+    for name, data in scenario_copy(scenario, header).items():
+        write_bytes_atomic(out_dir / name, data)
