@@ -90,7 +90,9 @@ class OptionError(RedresError, ValueError):
     def __init__(self, name: str, value: object, expected: str) -> None:
         self.name = name
         self.value = value
-        super().__init__(f"option {name!r} must be {expected} (got {toml_repr(value)})")
+        shown = toml_repr(value)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        super().__init__(f"option {name!r} must be {expected} (got {shown})")
 
 
 class OutputError(RedresError):

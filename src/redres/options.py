@@ -26,13 +26,24 @@ def build_options(cls: type[T], values: Mapping[str, Any], method: str) -> T:
     if isinstance(values, cls):
         return values
     hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    names = list(fields)
     checked: dict[str, Any] = {}
     for name, value in values.items():
         if name not in names:
             raise UnknownNameError(f"option of method {method!r}:", name, names)
-        checked[name] = _check(name, value, hints[name])
+        default = fields[name].default
+        # An option may be infinite only where its default is: there inf means "no limit".
+        infinite_ok = isinstance(default, float) and math.isinf(default)
+        checked[name] = _check(name, value, hints[name], infinite_ok)
     return cls(**checked)
+
+
+INT_OPTION_MAX = 2**31 - 1
+"""Largest integer option: counts beyond it would overflow the compiled kernels' arithmetic
+(and take longer than any run can) rather than mean anything."""
+FLOAT_OPTION_MAX = 1e12
+"""Largest finite number option (gains, factors, sizes): beyond it a value is a typo."""
 
 
 def toml_value(value: Any) -> str:
@@ -99,7 +110,7 @@ _GREEK = {r"\rho": "ρ", r"\nabla": "∇", r"\lambda": "λ", r"\mu": "μ", r"\De
 """LaTeX commands of the options' docstrings as the letters a terminal shows."""
 
 
-def _check(name: str, value: Any, hint: Any) -> Any:
+def _check(name: str, value: Any, hint: Any, infinite_ok: bool = False) -> Any:
     allowed = _unwrap(hint)
     errors = []
     for kind in allowed:
@@ -118,22 +129,32 @@ def _check(name: str, value: Any, hint: Any) -> Any:
                 return value
             errors.append("true or false")
         elif kind is int:
-            if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
+            is_int = isinstance(value, int) and not isinstance(value, bool)
+            if is_int and 0 <= value <= INT_OPTION_MAX:
                 return value
-            errors.append("a non-negative integer")
+            too_large = is_int and value > INT_OPTION_MAX
+            errors.append("a non-negative integer" + (f" <= {INT_OPTION_MAX}" if too_large else ""))
         elif kind is float:
-            if (
-                isinstance(value, int | float)
-                and not isinstance(value, bool)
-                and (value > 0 or math.isinf(value) or value == 0)
-            ):
-                return float(value)
-            errors.append("a non-negative number")
+            is_number = isinstance(value, int | float) and not isinstance(value, bool)
+            number = _as_float(value) if is_number else math.nan
+            if 0 <= number <= FLOAT_OPTION_MAX or (infinite_ok and number == math.inf):
+                return number
+            absurd = is_number and not (number < 0)  # too large, infinite or NaN
+            limit = f" <= {FLOAT_OPTION_MAX:g}" + (" (or inf)" if infinite_ok else "")
+            errors.append("a non-negative number" + (f", finite and{limit}" if absurd else ""))
         elif kind is str:
             if isinstance(value, str):
                 return value
             errors.append("a string")
     raise OptionError(name, value, " or ".join(errors))
+
+
+def _as_float(value: float) -> float:
+    """``float(value)``; NaN for an integer too large for a float (400 digits)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.nan
 
 
 def _unwrap(hint: Any) -> tuple[Any, ...]:

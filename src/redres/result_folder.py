@@ -41,6 +41,24 @@ OWNED = (SCENARIO, *RUN_FILES, *PICTURES, REPORT, INPUTS, "viewer.html", "trajec
 pictures never survive beside new files); anything else in the folder is the user's and kept."""
 
 
+MAX_NAME_BYTES = 200
+"""Longest result folder name: file systems allow 255 bytes, the staging sibling adds ~30."""
+
+
+def check_folder_name(path: Path) -> None:
+    """Refuse, in one line, a folder path with a part too long for the file system.
+
+    Raises:
+        OutputError: a part of ``path`` longer than :data:`MAX_NAME_BYTES`.
+    """
+    for part in path.parts:
+        size = len(os.fsencode(part))
+        if size > MAX_NAME_BYTES:  # the staging sibling adds its suffix to the name
+            raise OutputError(
+                f"{part[:40]}...: folder name too long ({size} bytes, at most {MAX_NAME_BYTES})"
+            )
+
+
 @dataclass(frozen=True)
 class ResultFolder:
     """A result folder at ``path`` (which need not exist yet)."""
@@ -80,6 +98,7 @@ class ResultFolder:
         Raises:
             FolderBusyError: another live run writes this folder.
         """
+        check_folder_name(self.path)
         here = Path.cwd().resolve()
         target = self.path.resolve()
         if target == here or target in here.parents:

@@ -122,7 +122,7 @@ def run_scenario(
     and each write replaces its whole set of files at once (:class:`ResultFolder`), so the
     scenario copy, trajectory, records and summary always belong to the same run.
     """
-    method = method or scenario.solver.method
+    method = scenario.solver.method if method is None else method
     get_method(method)  # an unknown name fails before any work
     problem = None
     if isinstance(scenario, SpatialScenario):  # refuse unsupported methods before any work

@@ -51,21 +51,41 @@ def load_scenario(name_or_path: str | os.PathLike[str] = "paper-circle") -> Scen
     path = Path(text_name)
     if not path.exists() and not text_name.endswith(".toml") and os.sep not in text_name:
         return parse_scenario(builtin_text(text_name), source=f"<builtin {text_name}>")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(text_name, "<file>", "no such file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ScenarioError(text_name, "<file>", f"cannot be read: {error}") from None
+    text = read_text_file(path, text_name, "<file>")
     return parse_scenario(text, source=text_name, base_dir=path.parent)
+
+
+def read_text_file(path: Path, source: str, key: str) -> str:
+    """The UTF-8 text of a regular file (a byte-order mark dropped), or a one-line error.
+
+    A FIFO or a device would block or never end, so only regular files are read.
+
+    Raises:
+        ScenarioError: naming ``source`` and ``key``: no such file, not a regular file, not
+            UTF-8 (with the byte offset), or unreadable.
+    """
+    try:
+        if not path.exists():
+            raise ScenarioError(source, key, "no such file")
+        if not path.is_file():
+            raise ScenarioError(source, key, "not a regular file (a FIFO or a device?)")
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise ScenarioError(
+            source, key, f"not UTF-8 text (byte {error.start}: {error.reason})"
+        ) from None
+    except OSError as error:
+        raise ScenarioError(source, key, f"cannot be read ({error.strerror})") from None
 
 
 def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = None) -> Scenario:
     """Parse and validate scenario TOML text."""
     try:
-        data = tomllib.loads(text)
+        data = tomllib.loads(text.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(source, "<toml>", f"invalid TOML: {error}") from None
+    except RecursionError:
+        raise ScenarioError(source, "<toml>", "arrays or tables nested too deeply") from None
     root = Table(source, "", data)
     robot_data = data.get("robot")
     if isinstance(robot_data, dict) and robot_data.get("kind") == "urdf":
@@ -147,6 +167,8 @@ def _path(table: Table, base_dir: Path) -> np.ndarray:
         step_deg = table.number("step_deg")
         if step_deg == 0:
             raise table.error("step_deg", "must not be 0", step_deg)
+        if abs(step_deg) > 360:  # more than a turn between poses: a typo, or degrees for turns
+            raise table.error("step_deg", "must be at most 360 in size", step_deg)
         return circle_path(
             center=np.array(table.numbers("center", length=2)),
             radius=table.number("radius", above=0.0),

@@ -98,6 +98,8 @@ class Table:
         value = self.raw(name, default)
         if not isinstance(value, int) or isinstance(value, bool):
             raise self.error(name, "must be an integer", _shown(value))
+        if abs(value) > 2**63 - 1:
+            raise self.error(name, "must be an integer within ±(2^63 - 1)", _shown(value))
         if at_least is not None and value < at_least:
             raise self.error(name, f"must be >= {at_least}", value)
         if at_most is not None and value > at_most:
@@ -150,6 +152,8 @@ def read_poses(table: Table, folder: Path, header: Sequence[str]) -> np.ndarray:
     rows = table.rows("poses", len(header))
     if not rows:
         raise table.error("poses", "must not be empty", rows)
+    if len(rows) > MAX_POSES:
+        raise table.error("poses", f"more than {MAX_POSES:,} poses", len(rows))
     return np.array(
         [
             [check_number(table, f"poses[{k}][{j}]", v) for j, v in enumerate(row)]
@@ -167,10 +171,9 @@ def read_pose_csv(table: Table, folder: Path, header: Sequence[str]) -> np.ndarr
     """
     name = table.string("file")
     path = Path(name) if Path(name).is_absolute() else folder / name
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as error:
-        raise table.error("file", f"cannot read poses file: {error.strerror}", name) from None
+    lines = _poses_text(table, path, name).splitlines()
+    if len(lines) - 1 > MAX_POSES:
+        raise table.error("file", f"{name}: more than {MAX_POSES:,} poses", len(lines) - 1)
     found = [h.strip() for h in lines[0].split(",")] if lines else []
     if found != list(header):
         raise table.error("file", f"{name}: header must be '{','.join(header)}'", ",".join(found))
@@ -192,6 +195,28 @@ def read_pose_csv(table: Table, folder: Path, header: Sequence[str]) -> np.ndarr
     return np.array(poses)
 
 
+MAX_POSES = 1_000_000
+"""Most poses a path may have, however it is given (circle, line, inline or CSV)."""
+NUMBER_MAX = 1e9
+"""Largest magnitude of a number in a scenario file: metres, radians and degrees beyond it are
+a typo (and angles that large lose every digit of their remainder modulo 2π)."""
+
+
+def _poses_text(table: Table, path: Path, name: str) -> str:
+    """The UTF-8 text of a poses CSV (a byte-order mark dropped), or a one-line error."""
+    try:
+        if not path.is_file():
+            problem = "no such file" if not path.exists() else "not a regular file"
+            raise table.error("file", f"cannot read poses file: {problem}", name)
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise table.error(
+            "file", f"poses file is not UTF-8 text (byte {error.start})", name
+        ) from None
+    except OSError as error:
+        raise table.error("file", f"cannot read poses file: {error.strerror}", name) from None
+
+
 def check_number(
     table: Table,
     name: str,
@@ -204,9 +229,14 @@ def check_number(
     """Check that ``value`` is a finite number within the given bounds; return it as float."""
     if not _is_number(value):
         raise table.error(name, "must be a number", _shown(value))
-    number = float(value)  # type: ignore[arg-type]
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except OverflowError:
+        raise table.error(name, f"must be a number within ±{NUMBER_MAX:g}", _shown(value)) from None
     if not math.isfinite(number):
         raise table.error(name, "must be finite", value)
+    if abs(number) > NUMBER_MAX:
+        raise table.error(name, f"must be within ±{NUMBER_MAX:g}", value)
     if above is not None and not number > above:
         raise table.error(name, f"must be > {above:g}", value)
     if at_least is not None and number < at_least:

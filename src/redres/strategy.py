@@ -58,14 +58,34 @@ def solve_sequential(
         on_step: called with the partial result after every pose (for checkpoints).
     """
     start = time.perf_counter()
-    trajectory = [np.asarray(problem.initial_joints, dtype=float)]
+    # The trajectory grows in a preallocated array, so reporting the partial result after a
+    # pose costs a view, not a copy of everything solved so far (which made runs quadratic).
+    initial = np.asarray(problem.initial_joints, dtype=float)
+    joints = np.empty((problem.n_poses + 1, initial.shape[0]))
+    joints[0] = initial
+    solved = 0  # rows 1..solved of ``joints`` hold poses
     records: list[StepRecord] = []
+    evaluations = 0
     failed: int | None = None
     status, message = Status.SUCCESS, all_met_message(problem.n_poses)
+
+    def result(rows: FloatArray) -> Result:
+        return Result(
+            method=method,
+            trajectory=rows,
+            steps=tuple(records),
+            status=status,
+            message=message,
+            n_poses=problem.n_poses,
+            failed_pose=failed,
+            function_evaluations=evaluations,
+            wall_time_s=time.perf_counter() - start,
+        )
+
     try:
         for index in range(1, problem.n_poses + 1):
             t0 = time.perf_counter()
-            step = problem.step(index, trajectory[-1], use_box=use_box)
+            step = problem.step(index, joints[solved], use_box=use_box)
             outcome = solver.solve_step(step)
             record = describe_step(step, outcome, time.perf_counter() - t0)
             if not record.met:
@@ -75,43 +95,25 @@ def solve_sequential(
                 status = Status.INFEASIBLE
                 if not keep_going:
                     records.append(record)
+                    evaluations += record.evaluations
                     break
-            trajectory.append(np.asarray(outcome.q, dtype=float))
+            joints[solved + 1] = np.asarray(outcome.q, dtype=float)
+            solved += 1
             records.append(record)
+            evaluations += record.evaluations
             if on_step is not None:
-                on_step(
-                    _result(method, problem, trajectory, records, status, message, failed, start)
-                )
+                on_step(result(joints[: solved + 1]))
     except KeyboardInterrupt:
+        # The interrupt may land between a pose's row and its record: keep the poses with both.
+        solved = min(solved, len(records))
+        del records[solved:]
+        evaluations = sum(r.evaluations for r in records)
         status = Status.INTERRUPTED
-        message = f"interrupted after {len(trajectory) - 1} of {problem.n_poses} poses"
+        message = f"interrupted after {solved} of {problem.n_poses} poses"
     if status is Status.INFEASIBLE and keep_going:
         unmet = sum(not r.met for r in records)
         message = f"{unmet} poses not met, first {message}"
-    return _result(method, problem, trajectory, records, status, message, failed, start)
-
-
-def _result(
-    method: str,
-    problem: Problem,
-    trajectory: list[FloatArray],
-    records: list[StepRecord],
-    status: Status,
-    message: str,
-    failed: int | None,
-    start: float,
-) -> Result:
-    return Result(
-        method=method,
-        trajectory=np.array(trajectory),
-        steps=tuple(records),
-        status=status,
-        message=message,
-        n_poses=problem.n_poses,
-        failed_pose=failed,
-        function_evaluations=sum(r.evaluations for r in records),
-        wall_time_s=time.perf_counter() - start,
-    )
+    return result(joints[: solved + 1].copy())
 
 
 def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -> StepRecord:
@@ -120,7 +122,11 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     errors, clearance, met = step.check(q)
     min_clearance = float(np.min(clearance)) if clearance.size else float("inf")
     message = outcome.message
-    if not met:
+    jump = _absurd_step(step, q)
+    if jump:
+        met = False
+        message = f"target {describe_target(step.target)} not met: {jump}"
+    elif not met:
         message = why_unmet(step, q, errors, min_clearance) + (f" ({message})" if message else "")
     return StepRecord(
         pose=step.index,
@@ -133,6 +139,29 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
         iterations=outcome.iterations,
         wall_time_s=wall_time_s,
         message=message,
+    )
+
+
+def _absurd_step(step: StepProblem, q: FloatArray) -> str:
+    """Why the step into ``q`` is more than any pose needs, or ``""``.
+
+    A continuous joint reaches any angle within half a turn, a limited one within its range:
+    a larger step is a method diverging (a gain too large), not a way to meet the pose.
+    """
+    delta = np.abs(q - np.asarray(step.q_prev, dtype=float))
+    largest = np.full(delta.shape, np.pi)
+    limits = step.problem.robot.joint_limits
+    if limits is not None:
+        span = np.asarray(limits, dtype=float)
+        finite = np.isfinite(span).all(axis=1)
+        largest[finite] = span[finite, 1] - span[finite, 0]
+    over = np.flatnonzero(~(delta <= largest + 1e-9))  # a NaN step is over too
+    if not over.size:
+        return ""
+    j = int(over[0])
+    return (
+        f"joint {j + 1} stepped {delta[j]:.4g} rad, more than the {largest[j]:.4g} rad any pose "
+        "needs (the method diverged: a smaller gain or step may help)"
     )
 
 

@@ -93,6 +93,46 @@ def check_step_box(
     return float(np.max(steps / limit)), failures
 
 
+def largest_steps(n_joints: int, limits: tuple[tuple[float, float], ...] | None) -> np.ndarray:
+    """The largest step ``|q_i,j - q_(i-1),j|`` a trajectory can honestly take, per joint [rad].
+
+    A continuous joint (no limits) reaches any angle within half a turn, and the trajectory is
+    continuous (no 2π jumps): its step, taken modulo 2π, is the step itself, so at most π. A
+    joint with limits cannot move farther than its range ``hi - lo`` in one step.
+    """
+    largest = np.full(n_joints, math.pi)
+    if limits is not None:
+        for j, (lo, hi) in enumerate(limits):
+            if math.isfinite(lo) and math.isfinite(hi):
+                largest[j] = hi - lo
+    return largest
+
+
+def check_step_sizes(
+    trajectory: np.ndarray, limits: tuple[tuple[float, float], ...] | None
+) -> list[str]:
+    """A line per step beyond what the problem allows (the first three), see :func:`largest_steps`.
+
+    A method that diverged (a gain too large: a joint stepping 8.4e9 rad while every pose is
+    met modulo 2π) is rejected here, whatever its poses' errors.
+    """
+    if trajectory.shape[0] < 2 or not np.all(np.isfinite(trajectory)):
+        return []
+    steps = np.abs(np.diff(trajectory, axis=0))
+    largest = largest_steps(trajectory.shape[1], limits)
+    failures = []
+    for i, j in np.argwhere(steps > largest + SLACK)[:3]:
+        allowed = (
+            f"its range {largest[j]:.4g}"
+            if largest[j] != math.pi
+            else "pi, the most a continuous joint needs (no 2π jumps)"
+        )
+        failures.append(
+            f"step {i + 1}: joint {j + 1} moved {steps[i, j]:.4g} rad, more than {allowed}"
+        )
+    return failures
+
+
 def unusable(message: str) -> Verification:
     """The verdict on a trajectory that cannot be checked at all (wrong shape)."""
     return Verification(False, 0, math.inf, math.inf, -math.inf, math.inf, (message,))
@@ -158,11 +198,17 @@ class PoseFigures:
             self.failures.append(f"pose {pose}: clearance {clearance_m:.4g} m < d0 {d0_m:g} m")
 
     def verdict(
-        self, traj: np.ndarray, step_bounds: tuple[float, ...] | None, check_box: bool
+        self,
+        traj: np.ndarray,
+        step_bounds: tuple[float, ...] | None,
+        check_box: bool,
+        joint_limits: tuple[tuple[float, float], ...] | None = None,
     ) -> Verification:
-        """The verification, with the step box checked when ``check_box``."""
+        """The verification, with the step box checked when ``check_box``; steps beyond what
+        the joints allow (:func:`check_step_sizes`) always fail."""
         ratio, box_failures = check_step_box(traj, step_bounds)
-        failures = self.failures + (box_failures if check_box else [])
+        failures = self.failures + check_step_sizes(traj, joint_limits)
+        failures += box_failures if check_box else []
         return Verification(
             ok=not failures,
             poses_checked=traj.shape[0] - 1,
@@ -243,7 +289,7 @@ def verify_trajectory(
                     failures.append(
                         f"pose {i}: joint {j + 1} = {q[j]:.4g} rad outside [{lo}, {hi}]"
                     )
-    return figures.verdict(traj, scenario.solver.step_bounds, check_box)
+    return figures.verdict(traj, scenario.solver.step_bounds, check_box, robot.joint_limits)
 
 
 def verify_result(

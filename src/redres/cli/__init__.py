@@ -99,6 +99,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except RecursionError:
+        print("error: input nested too deeply to read", file=sys.stderr)
+        return EXIT_INPUT
+    except OSError as error:  # the system refused a read or a write: one line, not a traceback
+        where = f"{error.filename}: " if error.filename else ""
+        print(f"error: {where}{error.strerror or error}", file=sys.stderr)
+        return EXIT_WRITE
     except Exception:
         if not stop_requested():
             raise

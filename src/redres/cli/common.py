@@ -12,6 +12,7 @@ from pathlib import Path
 from redres.cli.signals import stop_on_signals
 from redres.errors import OutputError, ScenarioError, UnknownNameError
 from redres.methods import METHODS, method_names
+from redres.result_folder import check_folder_name
 from redres.scenario import Scenario
 from redres.scenario_file import load_scenario
 
@@ -28,7 +29,8 @@ class Parser(argparse.ArgumentParser):
 def load_with_method(name: str, method: str | None) -> tuple[Scenario, str]:
     """Load a scenario and pick the method (``--method`` or the scenario's), checking both."""
     scenario = load_scenario(name)
-    chosen = method or scenario.solver.method
+    note_unchecked_obstacles(scenario)
+    chosen = scenario.solver.method if method is None else method  # --method "" is no name
     if chosen not in METHODS:
         if method is None:
             raise ScenarioError(
@@ -39,6 +41,18 @@ def load_with_method(name: str, method: str | None) -> tuple[Scenario, str]:
             )
         raise UnknownNameError("method", chosen, METHODS)
     return scenario, chosen
+
+
+def note_unchecked_obstacles(scenario: Scenario) -> None:
+    """Say on stderr that the file's obstacles are checked against nothing on the arm."""
+    clearance = scenario.clearance
+    parts = ("control_points", "links", "link_radii", "capsules")
+    if scenario.obstacles and not any(getattr(clearance, part, ()) for part in parts):
+        print(
+            f"note: {scenario.source}: {len(scenario.obstacles)} obstacle(s) but no "
+            "clearance.control_points (or links): nothing on the arm is checked against them",
+            file=sys.stderr,
+        )
 
 
 def default_out_dir(scenario: Scenario, suffix: str) -> Path:
@@ -79,6 +93,7 @@ def note_no_step_box(scenario: Scenario, method: str) -> None:
 def output_folder(path: Path) -> Iterator[Path]:
     """:func:`prepare_out_dir`, and the folders this command created (the folder and any new
     parents) removed again if an error left them empty: bad input leaves nothing behind."""
+    check_folder_name(path)
     created = [folder for folder in (path, *path.parents) if not folder.exists()]
     prepare_out_dir(path)
     try:

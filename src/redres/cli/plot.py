@@ -61,10 +61,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from redres.errors import MissingExtraError
+    from redres.errors import MissingExtraError, OutputError
     from redres.plots.backend import require_matplotlib
     from redres.report import write_report
 
+    if args.out is not None and args.out.is_dir():
+        raise OutputError(f"--out {args.out}: a folder; name the page, e.g. {args.out}/report.html")
     try:
         require_matplotlib()
     except MissingExtraError as error:

@@ -8,11 +8,11 @@ is in the README ("Spatial arms from URDF").
 from __future__ import annotations
 
 import math
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from redres.package_data import PackageDataError, package_file
 from redres.schema import Table, check_number, read_poses
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
 from redres.spatial.paths import circle_path_3d, direction_orientation, line_path_3d
@@ -91,16 +91,11 @@ def _urdf_path(table: Table, folder: Path) -> tuple[Path, tuple[str, str]]:
             raise table.error("file", "no such URDF file", name)
         return path.resolve(), ("file", name)
     value = table.string("package")
-    package, sep, inner = value.partition(":")
-    if not sep or not package or not inner:
-        raise table.error("package", "must look like 'python.package:path/in/it.urdf'", value)
-    try:
-        resource = resources.files(package) / inner
-    except ModuleNotFoundError:
-        raise table.error("package", f"no Python package {package!r}", value) from None
-    if not resource.is_file():
-        raise table.error("package", "no such resource", value)
-    return Path(str(resource)), ("package", value)
+    try:  # found without importing the package: a scenario file runs no code
+        resource = package_file(value)
+    except PackageDataError as error:
+        raise table.error("package", str(error), value) from None
+    return resource, ("package", value)
 
 
 def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
@@ -188,6 +183,8 @@ def _path(table: Table, folder: Path) -> np.ndarray:
             step_deg = table.number("step_deg")
             if step_deg == 0:
                 raise table.error("step_deg", "must not be 0", step_deg)
+            if abs(step_deg) > 360:  # more than a turn between poses: a typo, or degrees for turns
+                raise table.error("step_deg", "must be at most 360 in size", step_deg)
             step = math.radians(step_deg)
         normal = _direction(table, "normal")
         start = _direction(table, "start_direction") if table.has("start_direction") else None

@@ -234,4 +234,13 @@ def verify_spatial_trajectory(
                     f"pose {i}: joint {joint.name} = {q[j]:.4g} outside "
                     f"[{limit.lower}, {limit.upper}]"
                 )
-    return figures.verdict(traj, scenario.solver.step_bounds, check_box)
+    ranges = tuple(_range(joint) for joint in moving)  # the URDF's, read here again
+    return figures.verdict(traj, scenario.solver.step_bounds, check_box, ranges)
+
+
+def _range(joint: Any) -> tuple[float, float]:
+    """A joint's ``(lower, upper)`` from the URDF; ``±inf`` for a continuous or unlimited one."""
+    limit = joint.limit
+    if joint.type == "continuous" or limit is None or limit.lower is None or limit.upper is None:
+        return (-math.inf, math.inf)
+    return (float(limit.lower), float(limit.upper))

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from redres.memory import dynamic_programming_bytes, require_memory
 from redres.methods import Method, RunSettings, register
 from redres.problem import Problem, StepProblem
 from redres.result import Result, Status, StepRecord, all_met_message
@@ -40,6 +41,17 @@ def run_self_motion(problem: Problem, options: SelfMotionOptions, settings: RunS
     )
 
 
+def _check_memory(problem: Problem, motion: SelfMotion, options: DynamicProgrammingOptions) -> None:
+    """Refuse, before any work, a path whose samples would not fit in memory."""
+    r = motion.redundancy
+    # r = 1: one chart per joint, each sampled at ``samples`` points, both elbow branches.
+    n = problem.n_joints
+    states = 2 * (n * options.samples if r == 1 else points_per_joint(r, options.samples) ** r)
+    needed = dynamic_programming_bytes(problem.n_poses, states, n)
+    hint = "use fewer poses or samples, or a sequential method (self_motion)"
+    require_memory(f"dynamic_programming over {problem.n_poses:,} poses", needed, hint)
+
+
 def run_dynamic_programming(
     problem: Problem, options: DynamicProgrammingOptions, settings: RunSettings
 ) -> Result:
@@ -49,6 +61,7 @@ def run_dynamic_programming(
     pose cannot be reached; the result stops before it, as the sequential methods do.
     """
     motion = planar_self_motion(problem.robot, "dynamic_programming")
+    _check_memory(problem, motion, options)
     start = time.perf_counter()
     seed, seed_evaluations = _sequential_seed(problem, motion, options, settings)
     path = solve_path(problem, motion, options, options.samples, seed)
