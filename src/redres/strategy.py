@@ -123,11 +123,12 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     min_clearance = float(np.min(clearance)) if clearance.size else float("inf")
     message = outcome.message
     jump = _absurd_step(step, q)
-    if jump:
+    if not met:
+        message = why_unmet(step, q, errors, min_clearance) + (f" ({message})" if message else "")
+        message += f"; {jump}" if jump else ""
+    elif jump:  # every constraint holds modulo 2π, but no pose needs such a step
         met = False
         message = f"target {describe_target(step.target)} not met: {jump}"
-    elif not met:
-        message = why_unmet(step, q, errors, min_clearance) + (f" ({message})" if message else "")
     return StepRecord(
         pose=step.index,
         met=met,
