@@ -315,3 +315,23 @@ def test_obstacles_with_nothing_to_check_are_said(
     path = _scenario(tmp_path, text, "unchecked.toml")
     assert main(["run", str(path), "--method", "slsqp", "--out", str(tmp_path / "o")]) == 0
     assert "nothing on the arm is checked against them" in capsys.readouterr().err
+
+
+def test_a_read_only_destination_is_one_line_exit_3(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import errno
+
+    import redres.report
+
+    out = tmp_path / "res"
+    redres.run_scenario(redres.load_scenario("paper-circle"), "gradient_projection", out_dir=out)
+
+    def read_only(path: object, text: str) -> None:
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(path))
+
+    monkeypatch.setattr(redres.report, "write_text_atomic", read_only)
+    monkeypatch.setattr(redres.report, "_run_pictures", lambda folder, gif: [])  # not drawn
+    page = tmp_path / "page.html"
+    err = _one_line_exit(["report", str(out), "--out", str(page)], 3, capsys)
+    assert err == f"error: {page}: Read-only file system"
