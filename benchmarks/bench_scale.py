@@ -73,19 +73,21 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for method in args.methods.split(","):
             time_per_pose_ms(method, 20, Path(tmp) / "warm")  # compile kernels outside timing
-            medians = []
-            for poses in POSES:
-                times, ok = [], True
-                for repeat in range(args.repeats):
+            # Repeats outside, pose counts inside: a change of load on a shared machine then
+            # hits every count alike instead of one of them.
+            times: dict[int, list[float]] = {poses: [] for poses in POSES}
+            ok = True
+            for repeat in range(args.repeats):
+                for poses in POSES:
                     ms, success = time_per_pose_ms(method, poses, Path(tmp) / f"r{repeat}")
-                    times.append(ms)
+                    times[poses].append(ms)
                     ok = ok and success
-                median = statistics.median(times)
-                medians.append(median)
+            medians = [statistics.median(times[poses]) for poses in POSES]
+            for poses, median in zip(POSES, medians, strict=True):
                 print(
                     f"{method:24s} {poses:6d} poses: {median:.4f} ms/pose "
-                    f"(range {min(times):.4f}-{max(times):.4f}, {args.repeats} runs, "
-                    f"{'verified success' if ok else 'NOT a verified success'})"
+                    f"(range {min(times[poses]):.4f}-{max(times[poses]):.4f}, {args.repeats} "
+                    f"runs, {'verified success' if ok else 'NOT a verified success'})"
                 )
             print(f"{method:24s} ratio 20,000 / 1,000 poses: {medians[-1] / medians[0]:.2f}")
 

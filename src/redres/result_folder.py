@@ -36,7 +36,16 @@ PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif")
 REPORT = "report.html"
 MARKERS = (TRAJECTORY, SUMMARY, SCENARIO)
 """Files any of which marks a folder as a result folder."""
-OWNED = (SCENARIO, *RUN_FILES, *PICTURES, REPORT, INPUTS, "viewer.html", "trajectory.json")
+OWNED = (
+    SCENARIO,
+    *RUN_FILES,
+    *PICTURES,
+    REPORT,
+    INPUTS,
+    "viewer.html",
+    "trajectory.json",
+    "trajectory_timed.csv",
+)
 """Top-level entries that belong to a run: a new run's set replaces them all (an old run's
 pictures never survive beside new files); anything else in the folder is the user's and kept."""
 
