@@ -23,7 +23,7 @@ from typing import Any
 
 from redres.io import folder_lock
 
-STOP_GRACE_S = 0.9
+STOP_GRACE_S = 0.8
 """Time the run gets to stop by itself after a signal before the process is ended [s]."""
 EXIT_INTERRUPTED = 130
 
