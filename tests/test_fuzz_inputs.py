@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 import redres
 from redres.errors import RedresError, ScenarioError
 from redres.methods import make_options, method_names
+from redres.options import FLOAT_OPTION_MAX, INT_OPTION_MAX
 from redres.scenario_file import load_scenario, parse_scenario
 from redres.verify import verify_trajectory
 
@@ -136,8 +137,10 @@ def test_option_values_are_finite_or_refused(method: str, index: int, value: obj
     built = getattr(options, field.name)
     if isinstance(built, float) and not math.isfinite(built):
         assert built == math.inf and field.default == math.inf
-    if isinstance(built, int | float) and not isinstance(built, bool):
-        assert abs(built) <= 2**31 or built == math.inf
+    if isinstance(built, int) and not isinstance(built, bool):
+        assert 0 <= built <= INT_OPTION_MAX
+    if isinstance(built, float):
+        assert 0 <= built <= FLOAT_OPTION_MAX or built == math.inf
 
 
 @settings(max_examples=FILE_EXAMPLES)

@@ -27,7 +27,10 @@ class ScenarioError(RedresError):
         self.key = key
         self.problem = problem
         self.value = value
-        got = "" if value is None else f" (got {toml_repr(value)})"
+        shown = toml_repr(value)
+        if len(shown) > 120:  # a 400-digit number or a huge array: enough of it to recognise
+            shown = shown[:100] + f"... ({len(shown)} characters)"
+        got = "" if value is None else f" (got {shown})"
         where = f"{source}: " if source else ""
         super().__init__(f"{where}{key}: {problem}{got}")
 
