@@ -249,10 +249,10 @@ def test_a_loop_that_holds_the_interrupt_is_ended_within_a_second(tmp_path: Path
         """
         import time
         from redres.cli.signals import stop_on_signals
-        print("ready", flush=True)
         with stop_on_signals():
             while True:
                 try:
+                    print("ready", flush=True)
                     time.sleep(30)
                 except KeyboardInterrupt:
                     pass  # as a numba loop would: the interrupt never stops it

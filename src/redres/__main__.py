@@ -1,7 +1,5 @@
 """``python -m redres`` runs the command line."""
 
-import sys
+from redres.cli import run_main
 
-from redres.cli import main
-
-sys.exit(main())
+run_main()

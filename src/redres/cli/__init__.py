@@ -21,7 +21,7 @@ from typing import Any, TextIO
 
 from redres.cli import catalog, compare, plot, run, sweep
 from redres.cli.common import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_WRITE, Parser
-from redres.cli.signals import stop_requested
+from redres.cli.signals import cancel_watchdog, exit_now, stop_requested
 from redres.errors import OutputWriteError, RedresError
 
 SUBCOMMAND_MODULES = [run, compare, sweep, catalog, plot]
@@ -114,7 +114,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     finally:
         sys.stdout = stdout
+        cancel_watchdog()
+
+
+def run_main() -> None:
+    """``main`` as a process: exit with its code (at once after SIGINT or SIGTERM)."""
+    code = main()
+    exit_now(code)
+    sys.exit(code)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_main()

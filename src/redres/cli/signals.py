@@ -7,7 +7,9 @@ global method's Viterbi over 10⁶ poses, numba compiling a kernel) would hold i
 it runs. A watchdog therefore ends the process :data:`STOP_GRACE_S` after the signal, with the
 same one-line message and exit code: the result folder then holds the last checkpoint, a
 complete set of files (:mod:`redres.io.staging`), and its lock is released. Further signals
-while stopping are ignored rather than interrupting the final write.
+while stopping are ignored rather than interrupting the final write. The watchdog stays armed
+until the command returns, and ``python -m redres`` then exits without the interpreter's
+shutdown (:func:`exit_now`): printing and exiting count against the same second.
 """
 
 from __future__ import annotations
@@ -17,13 +19,13 @@ import signal
 import sys
 import threading
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from types import FrameType
 from typing import Any
 
 from redres.io import folder_lock
 
-STOP_GRACE_S = 0.8
+STOP_GRACE_S = 0.5
 """Time the run gets to stop by itself after a signal before the process is ended [s]."""
 EXIT_INTERRUPTED = 130
 
@@ -60,6 +62,23 @@ def _on_signal(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
+def cancel_watchdog() -> None:
+    """Disarm the watchdog (the command has returned its exit code; see :func:`exit_now`)."""
+    timer = _state["timer"]
+    if timer is not None:
+        timer.cancel()
+    _state["timer"] = None
+
+
+def exit_now(code: int) -> None:
+    """After a signal, end the process without the interpreter's slow shutdown."""
+    if stop_requested():
+        for stream in (sys.stdout, sys.stderr):
+            with suppress(OSError, ValueError):
+                stream.flush()
+        os._exit(code)
+
+
 @contextmanager
 def stop_on_signals() -> Iterator[None]:
     """SIGINT and SIGTERM stop the block as Ctrl-C does, within :data:`STOP_GRACE_S`.
@@ -76,7 +95,7 @@ def stop_on_signals() -> Iterator[None]:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        timer = _state["timer"]
-        if timer is not None:
-            timer.cancel()  # the run stopped in time by itself
-        _state.update(signalled=None, timer=None)
+        # After a signal the watchdog stays armed until the command returns (cli.main cancels
+        # it): printing the summary is part of the second the signal allows. The files are
+        # complete by now, so a forced exit loses at most the printed summary.
+        _state.update(signalled=None)
