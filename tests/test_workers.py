@@ -83,9 +83,13 @@ def test_stopping_early_ends_the_running_workers() -> None:
 
     from redres.process_pool import map_local
 
+    before = {p.pid for p in multiprocessing.active_children()}  # an earlier test's, ending
     jobs = map_local(_sleep, [0.0, 60.0, 60.0], 2)
     assert next(jobs) == (0, 0.0)
+    ours = {p.pid for p in multiprocessing.active_children()} - before
+    assert ours  # the pool's workers, running the 60 s jobs
     start = time.monotonic()
     jobs.close()  # what Ctrl-C does to the loop over the jobs
     assert time.monotonic() - start < 10.0  # not the 60 s the running job would take
-    assert not [p for p in multiprocessing.active_children() if p.is_alive()]
+    alive = [p for p in multiprocessing.active_children() if p.is_alive() and p.pid in ours]
+    assert not alive

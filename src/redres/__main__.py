@@ -1,8 +1,6 @@
 """``python -m redres`` runs the command line."""
 
-import sys
-
-from redres.cli import main
+from redres.cli import run_main
 
 if __name__ == "__main__":  # a spawned worker process imports this module again: no second run
-    sys.exit(main())
+    run_main()

@@ -30,13 +30,10 @@ from redres.io.atomic import write_text_atomic
 from redres.io.json_text import json_text
 from redres.io.trajectory import read_trajectory
 from redres.methods import get_method, method_names
+from redres.result_folder import RUN_FILES, ResultFolder
 from redres.runner import plan_scenario_run, run_scenario
 from redres.scenario import Scenario
 from redres.verify import verify_trajectory
-
-# What run_scenario writes into a method's folder; removed before the method runs so that a
-# method that now fails early cannot leave an earlier run's files to be read as its own.
-RUN_FILES = ("trajectory.csv", "steps.csv", "summary.json")
 
 
 @dataclass(frozen=True)
@@ -140,6 +137,7 @@ def compare_method(
     :func:`redres.runner.run_scenario` decides them, and the re-verification checks the step
     box exactly when that plan imposed it.
     """
+    # A method that now fails early must not leave an earlier run's files to be read as its own.
     for name in RUN_FILES:
         (out_dir / name).unlink(missing_ok=True)
     start = time.perf_counter()
@@ -148,7 +146,7 @@ def compare_method(
         plan = plan_scenario_run(scenario, method, options, keep_going=keep_going)
         uses_box = plan.imposes_step_box
         run = run_scenario(scenario, out_dir=out_dir, plan=plan)
-        trajectory = read_trajectory(out_dir / "trajectory.csv")
+        trajectory = read_trajectory(ResultFolder(out_dir).trajectory_file)
         check = verify_trajectory(scenario, trajectory, check_box=plan.imposes_step_box)
     except Exception as error:  # a crashing method is a row of the comparison, not its end
         return error_row(scenario, method, out_dir, error, time.perf_counter() - start, uses_box)

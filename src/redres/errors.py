@@ -27,7 +27,10 @@ class ScenarioError(RedresError):
         self.key = key
         self.problem = problem
         self.value = value
-        got = "" if value is None else f" (got {toml_repr(value)})"
+        shown = toml_repr(value)
+        if len(shown) > 120:  # a 400-digit number or a huge array: enough of it to recognise
+            shown = shown[:100] + f"... ({len(shown)} characters)"
+        got = "" if value is None else f" (got {shown})"
         where = f"{source}: " if source else ""
         super().__init__(f"{where}{key}: {problem}{got}")
 
@@ -116,8 +119,21 @@ class OptionError(RedresError, ValueError):
     def __init__(self, name: str, value: object, expected: str) -> None:
         self.name = name
         self.value = value
-        super().__init__(f"option {name!r} must be {expected} (got {toml_repr(value)})")
+        shown = toml_repr(value)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        super().__init__(f"option {name!r} must be {expected} (got {shown})")
 
 
 class OutputError(RedresError):
     """The result folder cannot be created or written."""
+
+
+class FolderBusyError(OutputError):
+    """Another run holds the result folder's lock (the message names its pid and host)."""
+
+
+class OutputWriteError(OutputError):
+    """Writing a run's files failed mid-way (full disk, read-only file system).
+
+    The folder keeps its previous complete set of files; the CLI exits with code 3.
+    """

@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from redres.problem import Problem
     from redres.robots.base import FloatArray
     from redres.scenario import Scenario
+    from redres.scenario_copy import InputFile
     from redres.schema import Table
     from redres.verification import Verification
 
@@ -40,8 +41,9 @@ class RobotKind:
         build_problem: the kind's :class:`~redres.problem.Problem` of a scenario.
         verify: its independent verifier ``(scenario, trajectory, *, check_box,
             expect_complete)``.
-        copy_files: writes ``scenario.toml`` and the files it names into a result folder
-            ``(out_dir, scenario, header)``.
+        input_files: the files a scenario of this kind reads besides its TOML and a poses CSV
+            (a URDF given by ``file``), which a result folder's copy carries
+            (:class:`redres.scenario_copy.InputFile`).
         pose_ik: numeric IK of one pose from many starts ``(scenario, starts (B, n), target)
             -> (B, n)`` (start configurations, :mod:`redres.start`).
         clearance_summary: extra ``summary.json`` entries on what the clearance means
@@ -56,10 +58,10 @@ class RobotKind:
     parse: Callable[[Table, str, Path | None], Scenario]
     build_problem: Callable[[Any], Problem]
     verify: Callable[..., Verification]
-    copy_files: Callable[[Path, Any, str], None]
     pose_ik: Callable[[Any, FloatArray, FloatArray], FloatArray]
     drawing: str
     clearance_summary: Callable[[Any, FloatArray], dict[str, Any]] = lambda scenario, q: {}
+    input_files: Callable[[Any], list[InputFile]] = lambda scenario: []
 
 
 KIND_MODULES: dict[str, tuple[str, tuple[Extra, ...], str]] = {

@@ -10,19 +10,25 @@ import dataclasses
 import os
 import time
 from collections.abc import Callable, Mapping
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from redres.io.atomic import write_text_atomic
+import numpy as np
+
+from redres.io.atomic import write_bytes_atomic
 from redres.io.summary import summary_dict, summary_json
-from redres.io.trajectory import steps_csv, write_trajectory
+from redres.io.trajectory import steps_csv, trajectory_csv
 from redres.kernel_load import load_kernels, with_timings
 from redres.kinds import kind_of
 from redres.methods import check_method_kind, plan_run, resolve
 from redres.plan import RunPlan
+from redres.problem import Problem
 from redres.result import Result, Status
+from redres.result_folder import OWNED, STEPS, SUMMARY, TRAJECTORY, ResultFolder
 from redres.scenario import Scenario
+from redres.scenario_copy import scenario_copy
 from redres.verify import Verification, verify_result
 
 CHECKPOINT_INTERVAL_S = 1.0
@@ -75,22 +81,42 @@ def settings_header(scenario: Scenario, plan: RunPlan) -> str:
     )
 
 
-def write_scenario_copy(out_dir: Path, scenario: Scenario, plan: RunPlan) -> None:
-    """Write the scenario's TOML (and the files it names) into the result folder as
-    ``scenario.toml``, through the scenario's kind.
+def scenario_copy_files(scenario: Scenario, plan: RunPlan) -> dict[str, bytes]:
+    """``scenario.toml`` and the input files it names, as bytes by their name in the result
+    folder (:mod:`redres.scenario_copy`; the kind says which files it reads,
+    :attr:`redres.kinds.RobotKind.input_files`).
 
-    With it a result folder is self-contained: ``redres plot`` and ``redres report`` rebuild
+    With them a result folder is self-contained: ``redres plot`` and ``redres report`` rebuild
     the scenario from the folder alone. When the run did not use the file's ``[solver]``, a
     comment at the top says which method ran.
     """
-    kind_of(scenario).copy_files(out_dir, scenario, settings_header(scenario, plan))
+    inputs = kind_of(scenario).input_files(scenario)
+    return scenario_copy(scenario, settings_header(scenario, plan), OWNED, inputs)
+
+
+def write_scenario_copy(out_dir: Path, scenario: Scenario, plan: RunPlan) -> None:
+    """Write the scenario copy (``scenario.toml`` and its ``inputs/``) into ``out_dir`` alone.
+
+    :func:`run_scenario` writes the copy together with the run's files, as one set; this is
+    for a folder that only needs the scenario.
+    """
+    for name, data in scenario_copy_files(scenario, plan).items():
+        write_bytes_atomic(Path(out_dir) / name, data)
+
+
+def run_files(run: Run) -> dict[str, bytes]:
+    """``trajectory.csv``, ``steps.csv`` and ``summary.json`` of ``run``, as bytes."""
+    return {
+        TRAJECTORY: trajectory_csv(np.asarray(run.result.trajectory, dtype=float)).encode(),
+        STEPS: steps_csv(run.result.steps).encode("utf-8"),
+        SUMMARY: summary_json(run.summary).encode("utf-8"),
+    }
 
 
 def write_outputs(out_dir: Path, run: Run) -> None:
-    """Write ``trajectory.csv``, ``steps.csv`` and ``summary.json`` atomically."""
-    write_trajectory(out_dir / "trajectory.csv", run.result.trajectory)
-    write_text_atomic(out_dir / "steps.csv", steps_csv(run.result.steps))
-    write_text_atomic(out_dir / "summary.json", summary_json(run.summary))
+    """Write ``trajectory.csv``, ``steps.csv`` and ``summary.json``, each atomically."""
+    for name, data in run_files(run).items():
+        write_bytes_atomic(Path(out_dir) / name, data)
 
 
 def plan_scenario_run(
@@ -104,7 +130,7 @@ def plan_scenario_run(
     ``options`` (default: the file's for its own method, else the method's defaults), the
     file's seed, and whether the step box is imposed."""
     return plan_run(
-        method or scenario.solver.method,
+        scenario.solver.method if method is None else method,
         options,
         file_method=scenario.solver.method,
         file_options=scenario.solver.options,
@@ -129,7 +155,10 @@ def run_scenario(
     caller decided them) and travel on the result (``run.result.plan``).
 
     With ``out_dir``, partial outputs are written at most every ``CHECKPOINT_INTERVAL_S`` while
-    the method runs, so an interrupted run leaves its last complete state on disk.
+    the method runs, so an interrupted run leaves its last complete state on disk. The folder
+    is locked for the run (a second run on it raises :class:`~redres.errors.FolderBusyError`)
+    and each write replaces its whole set of files at once (:class:`ResultFolder`), so the
+    scenario copy, trajectory, records, summary and timed files always belong to the same run.
     """
     if plan is None:
         plan = plan_scenario_run(scenario, method, options, keep_going=keep_going)
@@ -139,20 +168,36 @@ def run_scenario(
 
         import_toppra()
     problem = kind_of(scenario).build_problem(scenario)
-    options_dict = plan.options_dict
-    last_write = [time.monotonic()]
-    folder = None if out_dir is None else Path(out_dir)
-    copied = [False]
+    folder = None if out_dir is None else ResultFolder(out_dir)
+    with nullcontext() if folder is None else folder.locked():
+        if folder is not None:
+            inputs = kind_of(scenario).input_files(scenario)
+            folder.check_inputs((scenario.source, scenario.poses_file, *(f.source for f in inputs)))
+        return _solve_and_write(scenario, plan, problem, folder, on_progress)
 
-    def write(run: Run) -> None:
+
+def _solve_and_write(
+    scenario: Scenario,
+    plan: RunPlan,
+    problem: Problem,
+    folder: ResultFolder | None,
+    on_progress: Callable[[Result], None] | None,
+) -> Run:
+    """The solve of :func:`run_scenario`, with checkpoints into ``folder`` (locked)."""
+    options_dict = plan.options_dict
+    # scenario.toml goes with the first outputs, not before the solve: a run that fails
+    # before its first pose (a missing extra, a refused arm) leaves the folder as it was.
+    copy: dict[str, bytes] = {}
+    # A checkpoint verifies the whole partial trajectory, so its cost grows with the poses
+    # solved; spacing checkpoints by four times their cost keeps them under a fifth of the run.
+    next_write, interval = [time.monotonic() + CHECKPOINT_INTERVAL_S], [CHECKPOINT_INTERVAL_S]
+
+    def write(run: Run, extra: dict[str, bytes] | None = None) -> None:
         if folder is None:
             return
-        # scenario.toml goes with the first outputs, not before the solve: a run that fails
-        # before its first pose (a missing extra, a refused arm) leaves the folder as it was.
-        if not copied[0]:
-            write_scenario_copy(folder, scenario, plan)
-            copied[0] = True
-        write_outputs(folder, run)
+        if not copy:
+            copy.update(scenario_copy_files(scenario, plan))
+        folder.replace({**copy, **run_files(run), **(extra or {})})
 
     # Compiled kernels are loaded before the solve and timed apart (summary: load_time_s).
     load_time_s = load_kernels(problem, plan.method, plan.options, plan.seed)
@@ -167,32 +212,26 @@ def run_scenario(
     def on_step(partial: Result) -> None:
         if on_progress is not None:
             on_progress(partial)
-        if folder is not None and time.monotonic() - last_write[0] >= CHECKPOINT_INTERVAL_S:
+        if folder is not None and time.monotonic() >= next_write[0]:
+            started = time.monotonic()
             stopped = dataclasses.replace(
                 partial,
                 status=Status.INTERRUPTED,
                 message=f"in progress: {len(partial.steps)} of {partial.n_poses} poses",
             )
             write(make_run(stopped))
-            last_write[0] = time.monotonic()
+            interval[0] = max(CHECKPOINT_INTERVAL_S, 4.0 * (time.monotonic() - started))
+            next_write[0] = time.monotonic() + interval[0]
 
     result = resolve(problem, plan=plan, on_step=on_step)
     from redres.timed_run import finish_timing  # [timing]: the timed files, in one hook
 
-    run = finish_timing(make_run(result), folder)
-    write(run)
+    run, timed = finish_timing(make_run(result))
+    write(run, timed)
     return run
 
 
 def load_result_dir(folder: str | os.PathLike[str]) -> tuple[Scenario, Any, dict[str, Any]]:
     """Read back a result folder: its scenario, trajectory ``(k + 1, n)`` and summary."""
-    import json
-
-    from redres.io.trajectory import read_trajectory
-    from redres.scenario_file import load_scenario
-
-    path = Path(folder)
-    scenario = load_scenario(path / "scenario.toml")
-    trajectory = read_trajectory(path / "trajectory.csv")
-    summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
+    scenario, trajectory, summary = ResultFolder(folder).read(need_summary=True)
     return scenario, trajectory, summary

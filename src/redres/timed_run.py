@@ -91,17 +91,19 @@ def write_timing(folder: Path, scenario: Scenario, timed: TimedTrajectory) -> No
     write_timed_files(folder, joint_names(scenario), timed.time, timed.q, timed.dq, timed.ddq)
 
 
-def finish_timing(run: Run, folder: Path | None) -> Run:
-    """``run`` with ``joint_names`` in its summary and, with ``[timing]``, its timed files.
+def finish_timing(run: Run) -> tuple[Run, dict[str, bytes]]:
+    """``run`` with ``joint_names`` in its summary and, with ``[timing]``, its timed files
+    (``trajectory_timed.csv``, ``trajectory.json``: bytes by name, written with the run's other
+    files, so an earlier run's timed files never stay beside a new trajectory).
 
     Only a verified success is timed (a controller must not be handed a path that misses a
-    pose); otherwise ``duration_s`` is null and the summary says why. Timed files an earlier
-    run left in the folder are removed whenever this run writes none.
+    pose); otherwise ``duration_s`` is null and the summary says why.
     """
+    from redres.io.joint_trajectory import timed_files
+
     summary = {**run.summary, "joint_names": joint_names(run.scenario)}
-    if run.scenario.timing is None:
-        _remove_timed_files(folder)  # an earlier run's: they would not match trajectory.csv
-    else:
+    files: dict[str, bytes] = {}
+    if run.scenario.timing is not None:
         if run.result.success and run.verification.ok:
             try:
                 timed = time_trajectory(run.scenario, run.result.trajectory)
@@ -109,17 +111,9 @@ def finish_timing(run: Run, folder: Path | None) -> Run:
                 summary.update({"duration_s": None, "timing": {"error": str(error)}})
             else:
                 summary.update(timing_summary(run.scenario.timing, timed))
-                if folder is not None:
-                    write_timing(folder, run.scenario, timed)
-                return dataclasses.replace(run, summary=summary)
+                names = joint_names(run.scenario)
+                files = timed_files(names, timed.time, timed.q, timed.dq, timed.ddq)
         else:
             reason = "not timed: the run did not meet every pose"
             summary.update({"duration_s": None, "timing": {"error": reason}})
-        _remove_timed_files(folder)
-    return dataclasses.replace(run, summary=summary)
-
-
-def _remove_timed_files(folder: Path | None) -> None:
-    if folder is not None:
-        for name in TIMED_FILES:
-            (folder / name).unlink(missing_ok=True)
+    return dataclasses.replace(run, summary=summary), files

@@ -5,22 +5,22 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import signal
 import sys
 import textwrap
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
+from redres.cli.signals import stop_on_signals
 from redres.errors import OutputError, ScenarioError, UnknownNameError
 from redres.methods import METHODS, method_names
 from redres.plan import RunPlan
+from redres.result_folder import check_folder_name
 from redres.scenario import Scenario
 from redres.scenario_file import load_scenario
 
-EXIT_OK, EXIT_UNMET, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_UNMET, EXIT_INPUT, EXIT_WRITE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 TABLE_WIDTH = 100
@@ -72,7 +72,8 @@ def table_width(args: argparse.Namespace) -> int | None:
 def load_with_method(name: str, method: str | None) -> tuple[Scenario, str]:
     """Load a scenario and pick the method (``--method`` or the scenario's), checking both."""
     scenario = load_scenario(name)
-    chosen = method or scenario.solver.method
+    note_unchecked_obstacles(scenario)
+    chosen = scenario.solver.method if method is None else method  # --method "" is no name
     if chosen not in METHODS:
         if method is None:
             raise ScenarioError(
@@ -90,6 +91,18 @@ def uses_numba(method: str) -> bool:
     from redres.methods import method_extras
 
     return "numba" in sys.modules or any(e.package == "numba" for e in method_extras(method))
+
+
+def note_unchecked_obstacles(scenario: Scenario) -> None:
+    """Say on stderr that the file's obstacles are checked against nothing on the arm."""
+    clearance = scenario.clearance
+    parts = ("control_points", "links", "link_radii", "capsules")
+    if scenario.obstacles and not any(getattr(clearance, part, ()) for part in parts):
+        print(
+            f"note: {scenario.source}: {len(scenario.obstacles)} obstacle(s) but no "
+            "clearance.control_points (or links): nothing on the arm is checked against them",
+            file=sys.stderr,
+        )
 
 
 def default_out_dir(scenario: Scenario, suffix: str) -> Path:
@@ -127,15 +140,17 @@ def note_no_step_box(scenario: Scenario, plan: RunPlan) -> None:
 
 @contextmanager
 def output_folder(path: Path) -> Iterator[Path]:
-    """:func:`prepare_out_dir`, and the folder removed again if this command created it and an
-    error left it empty: bad input leaves nothing behind."""
-    created = not path.exists()
+    """:func:`prepare_out_dir`, and the folders this command created (the folder and any new
+    parents) removed again if an error left them empty: bad input leaves nothing behind."""
+    check_folder_name(path)
+    created = [folder for folder in (path, *path.parents) if not folder.exists()]
     prepare_out_dir(path)
     try:
         yield path
     except BaseException:
-        if created and path.is_dir() and not any(path.iterdir()):
-            path.rmdir()
+        for folder in created:  # deepest first
+            if folder.is_dir() and not any(folder.iterdir()):
+                folder.rmdir()
         raise
 
 
@@ -152,15 +167,8 @@ def prepare_out_dir(path: Path) -> Path:
     return path
 
 
-def _interrupt(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
-
-
 @contextmanager
 def sigterm_as_interrupt() -> Iterator[None]:
-    """Turn SIGTERM into KeyboardInterrupt, so a killed run stops like Ctrl-C does."""
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
+    """SIGTERM (and SIGINT) stop a run like Ctrl-C does, within a second (:mod:`.signals`)."""
+    with stop_on_signals():
         yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)

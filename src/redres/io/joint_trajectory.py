@@ -87,9 +87,24 @@ def write_timed_files(
     ddq: np.ndarray,
 ) -> None:
     """Write ``trajectory_timed.csv`` and ``trajectory.json`` into ``folder`` atomically."""
-    write_text_atomic(folder / "trajectory_timed.csv", timed_csv(joint_names, time, q, dq, ddq))
+    for name, data in timed_files(joint_names, time, q, dq, ddq).items():
+        write_text_atomic(folder / name, data.decode("utf-8"))
+
+
+def timed_files(
+    joint_names: list[str],
+    time: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    ddq: np.ndarray,
+) -> dict[str, bytes]:
+    """``trajectory_timed.csv`` and ``trajectory.json`` as bytes, by file name (a run writes
+    them with its other files, as one set)."""
     data = joint_trajectory_dict(joint_names, time, q, dq, ddq)
-    write_text_atomic(folder / "trajectory.json", json_text(data))
+    return {
+        "trajectory_timed.csv": timed_csv(joint_names, time, q, dq, ddq).encode("utf-8"),
+        "trajectory.json": json_text(data).encode("utf-8"),
+    }
 
 
 def read_joint_trajectory(

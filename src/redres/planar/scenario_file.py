@@ -106,6 +106,8 @@ def _path(table: Table, base_dir: Path) -> np.ndarray:
         step_deg = table.number("step_deg")
         if step_deg == 0:
             raise table.error("step_deg", "must not be 0", step_deg)
+        if abs(step_deg) > 360:  # more than a turn between poses: a typo, or degrees for turns
+            raise table.error("step_deg", "must be at most 360 in size", step_deg)
         return circle_path(
             center=np.array(table.numbers("center", length=2)),
             radius=table.number("radius", above=0.0),

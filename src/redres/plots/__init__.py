@@ -26,8 +26,9 @@ from redres.plots.data import RunGeometry, geometry, load_geometry
 from redres.plots.joints import joints_figure, write_joints_plot
 from redres.plots.motion import motion_gif_bytes, write_motion_gif
 from redres.plots.sweep_plot import sweep_figure, write_sweep_plot
+from redres.result_folder import PICTURES
 
-RUN_PICTURES = ("arm.png", "joints.png", "clearance.png", "motion.gif", "viewer.html")
+RUN_PICTURES = PICTURES
 """The files :func:`write_plots` writes into a result folder."""
 
 

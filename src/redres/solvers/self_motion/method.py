@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from redres.extras import FAST_SELF_MOTION
+from redres.memory import dynamic_programming_bytes, require_memory
 from redres.methods import Method, RunSettings, register, when_asked
 from redres.planar.problem import PlanarProblem
 from redres.problem import StepProblem
@@ -48,6 +49,19 @@ def run_self_motion(
     )
 
 
+def _check_memory(
+    problem: PlanarProblem, motion: SelfMotion, options: DynamicProgrammingOptions
+) -> None:
+    """Refuse, before any work, a path whose samples would not fit in memory."""
+    r = motion.redundancy
+    # r = 1: one chart per joint, each sampled at ``samples`` points, both elbow branches.
+    n = problem.n_joints
+    states = 2 * (n * options.samples if r == 1 else points_per_joint(r, options.samples) ** r)
+    needed = dynamic_programming_bytes(problem.n_poses, states, n)
+    hint = "use fewer poses or samples, or a sequential method (self_motion)"
+    require_memory(f"dynamic_programming over {problem.n_poses:,} poses", needed, hint)
+
+
 def run_dynamic_programming(
     problem: PlanarProblem, options: DynamicProgrammingOptions, settings: RunSettings
 ) -> Result:
@@ -59,6 +73,7 @@ def run_dynamic_programming(
     from redres.solvers.self_motion.dynamic_programming import solve_path
 
     motion = planar_self_motion(problem.robot, "dynamic_programming")
+    _check_memory(problem, motion, options)
     start = time.perf_counter()
     seed, seed_evaluations = _sequential_seed(problem, motion, options, settings)
     path = solve_path(problem, motion, options, options.samples, seed)
