@@ -59,8 +59,10 @@ def _limits(geo: RunGeometry) -> tuple[FloatArray, float]:
             points.append(np.array([c - obstacle.radius, c + obstacle.radius]))
         elif isinstance(obstacle, CapsuleObstacle):
             points.append(np.array([obstacle.start, obstacle.end]))
-        else:
+        elif isinstance(obstacle, BoxObstacle):
             points.append(_box_corners(obstacle))
+        elif np.isfinite(obstacle.bounding_sphere()[1]):  # other shapes: their outline
+            points.append(obstacle.edges().reshape(-1, 3))
     every = np.concatenate(points, axis=0)
     lo, hi = every.min(axis=0), every.max(axis=0)
     return (lo + hi) / 2.0, 0.55 * float(np.max(hi - lo)) + 1e-3
@@ -91,6 +93,9 @@ def _draw_obstacles(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
         elif isinstance(obstacle, CapsuleObstacle):
             ends = np.array([obstacle.start, obstacle.end])
             ax.plot(*ends.T, color=style.OBSTACLE_EDGE, lw=8, alpha=0.5, solid_capstyle="round")
+        elif not isinstance(obstacle, BoxObstacle):  # other shapes draw their own outline
+            for edge in obstacle.edges():
+                ax.plot(*edge.T, color=style.OBSTACLE_EDGE, lw=1.0)
         else:
             corners = _box_corners(obstacle)
             for i in range(8):

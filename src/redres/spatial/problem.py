@@ -32,13 +32,8 @@ import numpy as np
 from redres.problem import Problem
 from redres.robots.base import FloatArray
 from redres.spatial.chain import SerialChain
-from redres.spatial.obstacles import (
-    BoxObstacle,
-    CapsuleObstacle,
-    Obstacle,
-    SphereObstacle,
-    capsule_clearances,
-)
+from redres.spatial.collision_model import CollisionModel
+from redres.spatial.obstacles import Obstacle, capsule_clearances
 from redres.spatial.rotations import (
     axis_angle_between,
     quaternion_to_matrix,
@@ -69,6 +64,8 @@ class SpatialProblem(Problem):
         capsule_links: frame of each robot capsule ``(k,)``.
         capsule_starts, capsule_ends: capsule ends in their frames ``(k, 3)`` [m].
         capsule_radii: ``(k,)`` [m].
+        collision: the collision-geometry clearance (``geometry = "collision"``), which then
+            replaces the capsules (:mod:`redres.spatial.collision_model`).
     """
 
     chain: SerialChain | None = None
@@ -80,6 +77,7 @@ class SpatialProblem(Problem):
     capsule_starts: FloatArray | None = None
     capsule_ends: FloatArray | None = None
     capsule_radii: FloatArray | None = None
+    collision: CollisionModel | None = None
 
     def __post_init__(self) -> None:
         rotations = quaternion_to_matrix(np.asarray(self.targets)[:, 3:])
@@ -92,7 +90,27 @@ class SpatialProblem(Problem):
 
     @property
     def has_clearance(self) -> bool:
+        if self.collision is not None:
+            return self.collision.n_pairs > 0
         return bool(self.obstacles) and self._capsules()[0].size > 0
+
+    @property
+    def clearance_floors(self) -> FloatArray | float:
+        """d0 [m] of each clearance row (a scalar when every row has the same)."""
+        return self.min_distance if self.collision is None else self.collision.floors
+
+    def clearance_labels(self) -> tuple[str, ...]:
+        """What each clearance row measures: ``"forearm_link and 'fixture'"``."""
+        if self.collision is not None:
+            return self.collision.labels
+        links = self._capsules()[0]
+        names = self.spatial_chain.joint_names
+        labels = []
+        for k, link in enumerate(links):
+            owner = "base" if link == 0 else f"link {link} ({names[link - 1]})"
+            for obstacle in self.obstacles:
+                labels.append(f"capsule {k + 1} on {owner} and {obstacle.name!r}")
+        return tuple(labels)
 
     def _capsules(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         empty = np.zeros((0, 3))
@@ -160,6 +178,8 @@ class SpatialProblem(Problem):
 
     def clearances(self, q: FloatArray) -> FloatArray:
         """Signed clearance of every capsule from every obstacle, capsule-major ``(..., k*o)``."""
+        if self.collision is not None:
+            return self.collision.clearances(q)
         _, _, _, radii = self._capsules()
         if not self.obstacles or radii.size == 0:
             return np.zeros(np.shape(q)[:-1] + (0,))
@@ -176,7 +196,7 @@ class SpatialProblem(Problem):
         task = self.task_errors(q, target)
         clearances = self.clearances(q)
         tol = np.array(self.task_tolerances)
-        constraints = np.concatenate([task - tol, self.min_distance - clearances], axis=-1)
+        constraints = np.concatenate([task - tol, self.clearance_floors - clearances], axis=-1)
         return task, clearances, constraints
 
     # -- first-order model for Jacobian methods ---------------------------------------------
@@ -226,6 +246,8 @@ class SpatialProblem(Problem):
         One forward-kinematics pass serves values and Jacobian.
         """
         q = np.asarray(q, dtype=float)
+        if self.collision is not None:
+            return self.collision.clearance_jacobian(q)
         links, starts, ends, radii = self._capsules()
         n = self.n_joints
         if not self.obstacles or radii.size == 0:
@@ -238,12 +260,9 @@ class SpatialProblem(Problem):
         values = capsule_clearances(a, b, radii, self.obstacles)  # (k, o)
         points, units = [], []
         for obstacle in self.obstacles:
-            t = _closest_axis_parameter(obstacle, a, b)
-            x = a + t[:, None] * (b - a)
-            direction = x - _nearest_points(obstacle, x)
-            norm = np.linalg.norm(direction, axis=1, keepdims=True)
+            x, unit = obstacle.capsule_witness(a, b)
             points.append(x)
-            units.append(np.where(norm > 0.0, direction / np.where(norm > 0, norm, 1.0), 0.0))
+            units.append(unit)
         x_all = np.stack(points, axis=1)  # (k, o, 3)
         u_all = np.stack(units, axis=1)
         n_obs = len(self.obstacles)
@@ -252,54 +271,6 @@ class SpatialProblem(Problem):
         )  # (k*o, 3, n)
         rows = np.einsum("kd,kdn->kn", u_all.reshape(-1, 3), jac)
         return values.reshape(-1), rows
-
-
-def _closest_axis_parameter(obstacle: Obstacle, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Fraction ``t* (k,)`` of the point of each segment [a, b] closest to the obstacle's core."""
-    ab = b - a
-    length2 = np.sum(ab * ab, axis=1)
-    if isinstance(obstacle, SphereObstacle):
-        to_center = np.array(obstacle.center) - a
-        t = np.sum(to_center * ab, axis=1) / np.where(length2 > 1e-300, length2, 1.0)
-        return np.asarray(np.clip(t, 0.0, 1.0), dtype=float)
-
-    def gap(t: FloatArray) -> FloatArray:
-        x = a + t[:, None] * ab
-        return np.asarray(np.linalg.norm(x - _nearest_points(obstacle, x), axis=1))
-
-    grid = np.linspace(0.0, 1.0, _AXIS_SAMPLES)
-    coarse = np.stack([gap(np.full(a.shape[0], g)) for g in grid], axis=1)
-    best = np.argmin(coarse, axis=1)
-    lo = grid[np.maximum(best - 1, 0)]
-    hi = grid[np.minimum(best + 1, grid.size - 1)]
-    ratio = (np.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(_GOLDEN_STEPS):
-        x1, x2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-        left = gap(x1) <= gap(x2)
-        hi = np.where(left, x2, hi)
-        lo = np.where(left, lo, x1)
-    return np.asarray(0.5 * (lo + hi), dtype=float)
-
-
-_AXIS_SAMPLES = 65
-_GOLDEN_STEPS = 40
-"""Golden-section steps: the bracket of width 2/64 shrinks by 0.618^40, below 1e-9."""
-
-
-def _nearest_points(obstacle: Obstacle, x: FloatArray) -> FloatArray:
-    """Nearest points ``(k, 3)`` of an obstacle's core (centre, axis or box) to points x."""
-    if isinstance(obstacle, SphereObstacle):
-        return np.broadcast_to(np.array(obstacle.center), x.shape)
-    if isinstance(obstacle, CapsuleObstacle):
-        s, e = np.array(obstacle.start), np.array(obstacle.end)
-        d = e - s
-        t = np.clip((x - s) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
-        return s + t[:, None] * d
-    assert isinstance(obstacle, BoxObstacle)
-    rot, center = obstacle.rotation, np.array(obstacle.center)
-    local = (x - center) @ rot
-    half = 0.5 * np.array(obstacle.size)
-    return center + np.clip(local, -half, half) @ rot.T
 
 
 def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
@@ -333,6 +304,16 @@ def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
         a.append(point)
         b.append(point)
         radii.append(0.0)
+    collision = None
+    if clearance.collision is not None:
+        collision = CollisionModel(
+            spec.urdf_path,
+            chain,
+            clearance.collision,
+            scenario.obstacles,
+            exact_meshes=clearance.mesh_as == "mesh",
+            margin=clearance.broad_phase_margin,
+        )
     eps_p = scenario.tolerance.position
     eps_r = scenario.tolerance.orientation
     step_bounds = scenario.solver.step_bounds
@@ -358,4 +339,5 @@ def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
         capsule_starts=np.array(a).reshape(-1, 3),
         capsule_ends=np.array(b).reshape(-1, 3),
         capsule_radii=np.array(radii, dtype=float),
+        collision=collision,
     )

@@ -87,7 +87,7 @@ def _feasible(
     ok &= np.all((q >= limits[:, 0]) & (q <= limits[:, 1]), axis=-1)
     clearance = problem.clearances(q)
     if clearance.shape[-1]:
-        ok &= np.min(clearance, axis=-1) >= problem.min_distance
+        ok &= np.all(clearance >= problem.clearance_floors, axis=-1)
     return np.asarray(ok & np.all(np.isfinite(q), axis=-1))
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from redres.scenario import ClearanceSpec, Scenario, ToleranceSpec
+from redres.spatial.collision_pairs import PairSet
 from redres.spatial.obstacles import Obstacle
 
 
@@ -28,6 +29,8 @@ class UrdfRobotSpec:
         joint_limits: limits from the file ``[lower, upper]`` per joint (±inf if unlimited).
         source_key: how the file names the URDF: ``file = ...`` (relative to the scenario) or
             ``package = ...``; with the value, for copies of the scenario.
+        package_dirs: folders where ``package://`` mesh URIs are looked up (absolute).
+        srdf: SRDF file whose ``<disable_collisions>`` pairs self-collision skips ("" none).
     """
 
     urdf_path: str
@@ -38,6 +41,8 @@ class UrdfRobotSpec:
     joint_limits: tuple[tuple[float, float], ...] | None
     source_key: tuple[str, str] = ("file", "")
     kind: str = "urdf"
+    package_dirs: tuple[str, ...] = ()
+    srdf: str = ""
 
     @property
     def n_joints(self) -> int:
@@ -74,10 +79,26 @@ class SpatialClearanceSpec(ClearanceSpec):
         link_radii: radius [m] per link 1..n of the capsule around its default segment (from
             its joint to the next joint or the tip); empty means no link capsules.
         capsules: extra capsules with explicit ends in their link frames.
+        geometry: ``"capsules"`` (the above) or ``"collision"`` (the URDF's ``<collision>``
+            elements, :mod:`redres.spatial.collision_model`).
+        mesh_as: ``"convex_hull"`` or ``"mesh"`` (exact triangles) for collision meshes.
+        self_collision: check link pairs too (collision geometry only).
+        self_min_distance: d0 of link pairs [m].
+        broad_phase_margin: pairs whose bounding balls are d0 + this apart [m] skip the exact
+            distance (their clearance is the balls' gap, a lower bound).
+        ignore_pairs: ``(link or element, obstacle or link)`` names never checked.
+        collision: the elements and pairs, resolved at load time (collision geometry only).
     """
 
     link_radii: tuple[float, ...] = ()
     capsules: tuple[CapsuleSpec, ...] = ()
+    geometry: str = "capsules"
+    mesh_as: str = "convex_hull"
+    self_collision: bool = False
+    self_min_distance: float = 0.0
+    broad_phase_margin: float = 0.05
+    ignore_pairs: tuple[tuple[str, str], ...] = ()
+    collision: PairSet | None = None
 
 
 @dataclass(frozen=True)

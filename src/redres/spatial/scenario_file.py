@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from redres.schema import Table, check_number, read_poses
-from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
+from redres.spatial.collision_file import COLLISION_KEYS, collision_settings, robot_paths
+from redres.spatial.obstacles import Obstacle
 from redres.spatial.paths import circle_path_3d, direction_orientation, line_path_3d
 from redres.spatial.scenario import (
     CapsuleSpec,
@@ -23,6 +24,7 @@ from redres.spatial.scenario import (
     SpatialToleranceSpec,
     UrdfRobotSpec,
 )
+from redres.spatial.shapes import parse_obstacle
 from redres.spatial.urdf import UrdfError, load_chain
 
 POSE_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
@@ -53,8 +55,9 @@ def parse_spatial_scenario(root: Table, text: str, base_dir: Path | None) -> Spa
     path_table = root.table("path")
     targets = _path(path_table, folder)
     tolerance = _tolerance(root.table("tolerance"))
-    obstacles = _obstacles(root)
-    clearance = _clearance(root.table("clearance") if root.has("clearance") else None, robot)
+    obstacles = _obstacles(root, folder)
+    clearance_table = root.table("clearance") if root.has("clearance") else None
+    clearance = _clearance(clearance_table, robot, obstacles)
     solver = _solver(root.table("solver", {}), robot)  # type: ignore[arg-type]
     if solver.method not in SPATIAL_METHODS:
         raise root.table("solver").error(
@@ -104,8 +107,12 @@ def _urdf_path(table: Table, folder: Path) -> tuple[Path, tuple[str, str]]:
 
 
 def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
-    table.reject_unknown(("kind", "file", "package", "base_link", "tip_link", "initial_joints"))
+    table.reject_unknown(
+        ("kind", "file", "package", "base_link", "tip_link", "initial_joints")
+        + ("package_dirs", "srdf")
+    )
     path, source_key = _urdf_path(table, folder)
+    package_dirs, srdf = robot_paths(table, folder)
     base_link, tip_link = table.string("base_link"), table.string("tip_link")
     try:
         chain = load_chain(path, base_link, tip_link)
@@ -128,6 +135,8 @@ def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
         joint_names=chain.joint_names,
         joint_limits=tuple((float(lo), float(hi)) for lo, hi in chain.limits),
         source_key=source_key,
+        package_dirs=package_dirs,
+        srdf=srdf,
     )
 
 
@@ -233,34 +242,17 @@ def _tolerance(table: Table) -> SpatialToleranceSpec:
     )
 
 
-def _obstacles(root: Table) -> tuple[Obstacle, ...]:
+def _obstacles(root: Table, folder: Path) -> tuple[Obstacle, ...]:
     value = root.raw("obstacles", [])
     if not isinstance(value, list):
         raise root.error("obstacles", "must be an array of tables ([[obstacles]])", value)
     result: list[Obstacle] = []
     for k, item in enumerate(value):
         table = Table(root.source, f"obstacles[{k}]", item)
-        kind = table.string("kind", ("sphere", "capsule", "box"))
-        if kind == "sphere":
-            table.reject_unknown(("kind", "center", "radius"))
-            c = table.numbers("center", length=3)
-            result.append(SphereObstacle((c[0], c[1], c[2]), table.number("radius", above=0.0)))
-        elif kind == "capsule":
-            table.reject_unknown(("kind", "start", "end", "radius"))
-            s, e = table.numbers("start", length=3), table.numbers("end", length=3)
-            result.append(
-                CapsuleObstacle(
-                    (s[0], s[1], s[2]), (e[0], e[1], e[2]), table.number("radius", above=0.0)
-                )
-            )
-        else:
-            table.reject_unknown(("kind", "center", "size", "orientation"))
-            c = table.numbers("center", length=3)
-            size = table.numbers("size", length=3, above=0.0)
-            w, x, y, z = _quaternion(table, "orientation", (1.0, 0.0, 0.0, 0.0))
-            result.append(
-                BoxObstacle((c[0], c[1], c[2]), (size[0], size[1], size[2]), (w, x, y, z))
-            )
+        obstacle = parse_obstacle(table, folder)
+        if any(other.name == obstacle.name for other in result):
+            raise table.error("name", "another obstacle has this name", obstacle.name)
+        result.append(obstacle)
     return tuple(result)
 
 
@@ -270,10 +262,16 @@ def _link_number(table: Table, key: str, value: object, n: int, lowest: int = 1)
     return value
 
 
-def _clearance(table: Table | None, robot: UrdfRobotSpec) -> SpatialClearanceSpec:
+def _clearance(
+    table: Table | None, robot: UrdfRobotSpec, obstacles: tuple[Obstacle, ...]
+) -> SpatialClearanceSpec:
     if table is None:
         return SpatialClearanceSpec(0.0)
-    table.reject_unknown(("min_distance", "link_radii", "control_points", "capsules"))
+    table.reject_unknown(
+        ("min_distance", "link_radii", "control_points", "capsules") + COLLISION_KEYS
+    )
+    min_distance = table.number("min_distance", at_least=0.0)
+    collision = collision_settings(table, robot, obstacles, min_distance)
     n = robot.n_joints
     radii = table.numbers("link_radii", [], at_least=0.0)
     if radii and len(radii) != n:
@@ -295,8 +293,9 @@ def _clearance(table: Table | None, robot: UrdfRobotSpec) -> SpatialClearanceSpe
         radius = sub.number("radius", at_least=0.0)
         capsules.append(CapsuleSpec(link, (s[0], s[1], s[2]), (e[0], e[1], e[2]), radius))
     return SpatialClearanceSpec(
-        min_distance=table.number("min_distance", at_least=0.0),
+        min_distance=min_distance,
         control_points=tuple(points),
         link_radii=tuple(radii),
         capsules=tuple(capsules),
+        **collision,  # type: ignore[arg-type]
     )

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from redres.errors import MissingExtraError
+from redres.spatial.collision_verify import ExactClearance
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
 from redres.spatial.scenario import SpatialScenario
 from redres.verify import SLACK, PoseFigures, Verification, row_failures, unusable
@@ -103,6 +104,10 @@ def _segment_box(a: Vec, b: Vec, center: Vec, rotation: np.ndarray, half: Vec) -
 
 
 def _distance(a: Vec, b: Vec, radius: float, obstacle: Obstacle) -> float:
+    """Closed forms for the first three shapes; coal (capsule against the shape's exact
+    geometry) for every other one, which the solver reaches through the shape's own code."""
+    if not isinstance(obstacle, (SphereObstacle, CapsuleObstacle, BoxObstacle)):
+        return _coal_capsule(a, b, radius, obstacle)
     if isinstance(obstacle, SphereObstacle):
         return _point_segment(obstacle.center, a, b) - radius - obstacle.radius
     if isinstance(obstacle, CapsuleObstacle):
@@ -119,6 +124,23 @@ def _distance(a: Vec, b: Vec, radius: float, obstacle: Obstacle) -> float:
     )
     half = (obstacle.size[0] / 2, obstacle.size[1] / 2, obstacle.size[2] / 2)
     return _segment_box(a, b, obstacle.center, rotation, half) - radius
+
+
+def _coal_capsule(a: Vec, b: Vec, radius: float, obstacle: Obstacle) -> float:
+    from redres.spatial.meshes import import_coal, signed_distance
+
+    coal = import_coal()
+    axis = np.subtract(b, a)
+    length = float(np.linalg.norm(axis))
+    z = axis / length if length > 0.0 else np.array([0.0, 0.0, 1.0])
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    pose = np.eye(4)
+    pose[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
+    pose[:3, 3] = 0.5 * (np.asarray(a) + np.asarray(b))
+    geometry, placement = obstacle.coal_geometry(True)
+    return signed_distance(coal.Capsule(radius, length), pose, geometry, placement)[0]
 
 
 def _target_rotation(quat: np.ndarray) -> np.ndarray:
@@ -141,6 +163,22 @@ def _angle(r: np.ndarray, rd: np.ndarray, free_axis: bool) -> float:
         (rel[2, 1] - rel[1, 2]) ** 2 + (rel[0, 2] - rel[2, 0]) ** 2 + (rel[1, 0] - rel[0, 1]) ** 2
     )
     return math.atan2(sin, 0.5 * (float(np.trace(rel)) - 1.0))
+
+
+def _collision_clearance(
+    figures: PoseFigures, pose: int, pairs: list[tuple[float, float, str]]
+) -> None:
+    """Record a pose's smallest clearance and a failure naming the pair of the worst one."""
+    if not pairs:
+        return
+    smallest = min(value for value, _, _ in pairs)
+    figures.per_pose_clearance_m.append(smallest)
+    figures.min_clearance_m = min(figures.min_clearance_m, smallest)
+    value, d0, label = min(pairs, key=lambda p: p[0] - p[1])
+    if value < d0 - SLACK:
+        figures.failures.append(
+            f"pose {pose}: clearance {value:.4g} m < d0 {d0:g} m between {label}"
+        )
 
 
 def _chain(model: Any, base: str, tip: str) -> list[Any]:
@@ -188,6 +226,9 @@ def verify_spatial_trajectory(
     def frame(link: str) -> np.ndarray:
         return np.asarray(model.get_transform(link, spec.base_link), dtype=float)
 
+    pair_set = clearance_spec.collision
+    exact = None if pair_set is None else ExactClearance(pair_set, scenario.obstacles)
+
     def world(transform: np.ndarray, point: Vec) -> Vec:
         p = transform[:3, :3] @ np.asarray(point) + transform[:3, 3]
         return (float(p[0]), float(p[1]), float(p[2]))
@@ -200,6 +241,8 @@ def verify_spatial_trajectory(
         e_pos = float(np.linalg.norm(tip[:3, 3] - target[:3]))
         e_rot = _angle(tip[:3, :3], _target_rotation(target[3:]), free_axis)
         figures.add_errors(i, e_pos, e_rot, scenario.tolerance)
+        if exact is not None:
+            _collision_clearance(figures, i, exact.pairs(frame))
         segments: list[tuple[Vec, Vec, float]] = []
         link_frames = [frame(spec.base_link)] + [frame(joint.child) for joint in moving]
         for k in range(n):
@@ -220,11 +263,12 @@ def verify_spatial_trajectory(
             segments.append(
                 (world(transform, capsule.start), world(transform, capsule.end), capsule.radius)
             )
-        clear = math.inf
-        for obstacle in scenario.obstacles:
-            for a, b, radius in segments:
-                clear = min(clear, _distance(a, b, radius, obstacle))
-        figures.add_clearance(i, clear, d0)
+        if exact is None:
+            clear = math.inf
+            for obstacle in scenario.obstacles:
+                for a, b, radius in segments:
+                    clear = min(clear, _distance(a, b, radius, obstacle))
+            figures.add_clearance(i, clear, d0)
         for j, joint in enumerate(moving):
             limit = joint.limit
             if joint.type == "continuous" or limit is None or limit.lower is None:

@@ -1,0 +1,266 @@
+r"""Clearance from collision geometry: the URDF's own elements, scene obstacles, self-collision.
+
+The solver side of ``[clearance] geometry = "collision"``. A pinocchio ``GeometryModel`` (the
+``collision`` extra: pin, coal) holds the robot's ``<collision>`` elements on their joints and
+the obstacles on the universe; meshes are convex hulls (``mesh_as = "convex_hull"``, coal's
+qhull: :math:`d_{hull} \le d_{mesh}`, conservative) or exact BVH models (``mesh_as = "mesh"``).
+
+For a configuration q every pair p of :class:`~redres.spatial.collision_pairs.PairSet` gets a
+clearance :math:`d_p(q)` [m]:
+
+* **broad phase**: a ball of radius :math:`\rho_e` around a centre :math:`c_e` fixed on each
+  element's chain frame (batched over configurations with the chain's forward kinematics)
+  gives the lower bound :math:`\ell_p = \|c_e - c_f\| - \rho_e - \rho_f \le d_p`; a pair with
+  :math:`\ell_p \ge d_{0,p} + m` (m the ``broad_phase_margin``) cannot bind and keeps
+  :math:`d_p := \ell_p` (a conservative value, > d0 + m);
+* **narrow phase**: the other pairs get coal's signed distance with witness points
+  :math:`p_1` (on the robot element) and :math:`p_2`, normal :math:`\hat n` from 1 to 2.
+
+Gradients (envelope theorem, the witness points held on their bodies):
+:math:`\partial d / \partial q = -\hat n^\top J(p_1)` for an obstacle pair and
+:math:`\hat n^\top (J(p_2) - J(p_1))` for a link pair, with the point Jacobians of the chain
+(:meth:`~redres.spatial.chain.SerialChain.point_jacobian_from_frames`). Pairs the broad phase
+rules out get a zero row: they are inactive by a margin.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from redres.errors import MissingExtraError
+from redres.robots.base import FloatArray
+from redres.spatial.chain import SerialChain
+from redres.spatial.collision_pairs import PairSet
+from redres.spatial.meshes import bvh_model, convex_hull, import_coal
+from redres.spatial.robot_geometry import GeometryError, LinkGeometry
+from redres.spatial.shapes.base import SpatialShape
+
+
+def import_pinocchio() -> Any:
+    """The ``pinocchio`` module, or :class:`MissingExtraError` naming the ``collision`` extra."""
+    try:
+        import pinocchio
+    except ImportError:
+        raise MissingExtraError("pin", "collision", "collision geometry") from None
+    return pinocchio
+
+
+def element_geometry(element: LinkGeometry, exact: bool) -> Any:
+    """The coal geometry of a robot element (hull of a mesh unless ``exact``)."""
+    coal = import_coal()
+    if element.kind == "mesh":
+        builder = bvh_model if exact else convex_hull
+        return builder(element.vertices, element.faces)
+    if element.kind == "box":
+        return coal.Box(*element.size)
+    if element.kind == "cylinder":
+        return coal.Cylinder(element.size[0], element.size[1])
+    return coal.Sphere(element.size[0])
+
+
+def bounding_ball(points: FloatArray) -> tuple[FloatArray, float]:
+    """A ball ``(centre, radius)`` holding the points: the box centre, the farthest point."""
+    center = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    return center, float(np.max(np.linalg.norm(points - center, axis=1)))
+
+
+class CollisionModel:
+    """Clearances and their Jacobian for one scenario's collision geometry (module docstring).
+
+    Args:
+        urdf_path: the URDF (pinocchio builds its kinematic model from it).
+        chain: the solver's chain (broad phase and Jacobians).
+        pair_set: elements, their chain frames and the pairs.
+        obstacles: the scene obstacles (base frame).
+        exact_meshes: ``mesh_as = "mesh"``.
+        margin: broad-phase margin m [m].
+    """
+
+    def __init__(
+        self,
+        urdf_path: str,
+        chain: SerialChain,
+        pair_set: PairSet,
+        obstacles: tuple[SpatialShape, ...],
+        *,
+        exact_meshes: bool = False,
+        margin: float = 0.05,
+    ) -> None:
+        pin = import_pinocchio()
+        self._pin = pin
+        self.chain = chain
+        self.pair_set = pair_set
+        self.margin = float(margin)
+        model = pin.buildModelFromUrdf(urdf_path)
+        data = model.createData()
+        base_id = model.getFrameId(chain.base_link)
+        if model.frames[base_id].parentJoint != 0:
+            raise GeometryError(
+                f"{urdf_path}: base link {chain.base_link!r} moves with a joint above it; "
+                "collision geometry needs a base fixed to the URDF's root"
+            )
+        pin.framesForwardKinematics(model, data, pin.neutral(model))
+        world_base = np.asarray(data.oMf[base_id].homogeneous)
+        self._base_world = np.linalg.inv(world_base)
+        self._q_index, self._q_cos = self._joint_slots(model, chain)
+        self._q0 = pin.neutral(model)
+        geom = pin.GeometryModel()
+        local_centers, radii = [], []
+        for element in pair_set.elements:
+            frame_id = model.getFrameId(element.link, pin.BODY)
+            frame = model.frames[frame_id]
+            placement = frame.placement * pin.SE3(element.origin)
+            geometry = element_geometry(element, exact_meshes)
+            geom.addGeometryObject(
+                pin.GeometryObject(element.name, frame.parentJoint, frame_id, placement, geometry)
+            )
+            center, radius = bounding_ball(element.local_points())
+            local_centers.append(frame.placement.act(center))
+            radii.append(radius)
+        n_elements = len(pair_set.elements)
+        obstacle_centers, obstacle_radii = [], []
+        for k, obstacle in enumerate(obstacles):
+            geometry, pose = obstacle.coal_geometry(exact_meshes)
+            placement = pin.SE3(world_base @ pose)
+            geom.addGeometryObject(pin.GeometryObject(f"obstacle {k}", 0, 0, placement, geometry))
+            center, radius = obstacle.bounding_sphere()
+            obstacle_centers.append(center)
+            obstacle_radii.append(radius)
+        for pair in pair_set.pairs:
+            second = n_elements + pair.second if pair.with_obstacle else pair.second
+            geom.addCollisionPair(pin.CollisionPair(pair.first, second))
+        self._model, self._data, self._geom = model, data, geom
+        self._gdata = pin.GeometryData(geom)
+        for request in self._gdata.distanceRequests:
+            request.enable_signed_distance = True
+        self._frames = np.array(pair_set.frames, dtype=int)
+        self._local_centers = np.array(local_centers).reshape(-1, 3)
+        firsts = np.array([p.first for p in pair_set.pairs], dtype=int)
+        seconds = np.array([p.second for p in pair_set.pairs], dtype=int)
+        self._first, self._second = firsts, seconds
+        self._with_obstacle = np.array([p.with_obstacle for p in pair_set.pairs], dtype=bool)
+        # Padded by one entry so that index 0 is valid when a kind of pair is absent.
+        element_radii = np.append(np.array(radii, dtype=float), 0.0)
+        obstacle_r = np.append(np.array(obstacle_radii, dtype=float), 0.0)
+        obstacle_of = np.where(self._with_obstacle, seconds, 0)
+        element_of = np.where(self._with_obstacle, 0, seconds)
+        self._obstacle_of, self._element_of = obstacle_of, element_of
+        self._pair_radius = element_radii[firsts] + np.where(
+            self._with_obstacle, obstacle_r[obstacle_of], element_radii[element_of]
+        )
+        self._obstacle_centers = np.vstack([np.array(obstacle_centers).reshape(-1, 3), np.zeros(3)])
+        self.floors = np.array([p.min_distance for p in pair_set.pairs], dtype=float)
+        self.labels = tuple(p.label for p in pair_set.pairs)
+        self._exact_meshes = exact_meshes
+
+    @staticmethod
+    def _joint_slots(model: Any, chain: SerialChain) -> tuple[np.ndarray, np.ndarray]:
+        """Where each chain joint sits in pinocchio's q: an index, and whether it is (cos, sin)."""
+        index, as_cos = [], []
+        for name in chain.joint_names:
+            joint = model.joints[model.getJointId(name)]
+            index.append(joint.idx_q)
+            as_cos.append(joint.nq == 2)  # continuous joints are stored as (cos q, sin q)
+        return np.array(index, dtype=int), np.array(as_cos, dtype=bool)
+
+    def pin_configuration(self, q: FloatArray) -> FloatArray:
+        """pinocchio's configuration vector of a chain configuration ``(n,)``."""
+        out = self._q0.copy()
+        if not self._q_cos.any():
+            out[self._q_index] = q
+            return out
+        for k, (i, as_cos) in enumerate(zip(self._q_index, self._q_cos, strict=True)):
+            if as_cos:
+                out[i], out[i + 1] = np.cos(q[k]), np.sin(q[k])
+            else:
+                out[i] = q[k]
+        return out
+
+    @property
+    def n_pairs(self) -> int:
+        return len(self.labels)
+
+    def lower_bounds(self, rot: FloatArray, pos: FloatArray) -> FloatArray:
+        """Broad-phase bounds :math:`\\ell_p` ``(B, P)`` [m] from chain frames ``(B, n+2, ...)``."""
+        centers = pos[:, self._frames] + np.einsum(
+            "bkij,kj->bki", rot[:, self._frames], self._local_centers
+        )
+        first = centers[:, self._first]
+        other = np.where(
+            self._with_obstacle[None, :, None],
+            self._obstacle_centers[self._obstacle_of][None],
+            centers[:, self._element_of],
+        )
+        with np.errstate(invalid="ignore"):
+            bound = np.linalg.norm(first - other, axis=-1) - self._pair_radius
+        return np.where(np.isnan(bound), -np.inf, bound)
+
+    def _narrow(self, q: FloatArray, pairs: np.ndarray) -> list[Any]:
+        pin = self._pin
+        pin.updateGeometryPlacements(
+            self._model, self._data, self._geom, self._gdata, self.pin_configuration(q)
+        )
+        return [pin.computeDistance(self._geom, self._gdata, int(p)) for p in pairs]
+
+    def clearances(self, q: FloatArray) -> FloatArray:
+        """Clearance ``(..., P)`` [m] of every pair (module docstring), pairs in order."""
+        q = np.asarray(q, dtype=float)
+        flat = q.reshape(-1, q.shape[-1])
+        rot, pos = self.chain.frames(q)
+        rot = rot.reshape((-1,) + rot.shape[-3:])
+        pos = pos.reshape((-1,) + pos.shape[-2:])
+        values = self.lower_bounds(rot, pos)
+        candidates = values < self.floors + self.margin
+        for b in np.flatnonzero(candidates.any(axis=1)):
+            pairs = np.flatnonzero(candidates[b])
+            results = self._narrow(flat[b], pairs)
+            values[b, pairs] = [r.min_distance for r in results]
+        return values.reshape(q.shape[:-1] + (self.n_pairs,))
+
+    def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Clearances ``(P,)`` [m] and their Jacobian ``(P, n)`` [m/rad] at one configuration."""
+        q = np.asarray(q, dtype=float)
+        n = self.chain.n_joints
+        rot, pos = self.chain.frames(q)
+        values = self.lower_bounds(rot[None], pos[None])[0]
+        rows = np.zeros((self.n_pairs, n))
+        pairs = np.flatnonzero(values < self.floors + self.margin)
+        if pairs.size == 0:
+            return values, rows
+        results = self._narrow(q, pairs)
+        to_base = self._base_world
+        p1 = np.array([r.getNearestPoint1() for r in results]) @ to_base[:3, :3].T + to_base[:3, 3]
+        p2 = np.array([r.getNearestPoint2() for r in results]) @ to_base[:3, :3].T + to_base[:3, 3]
+        distance = np.array([r.min_distance for r in results])
+        values[pairs] = distance
+        normals = self._normals(results, p1, p2, distance)
+        first_frames = self._frames[self._first[pairs]]
+        jac1 = self.chain.point_jacobian_from_frames(rot, pos, first_frames, p1)
+        own = np.einsum("kd,kdn->kn", normals, jac1)
+        selfs = ~self._with_obstacle[pairs]
+        grad = -own
+        if selfs.any():
+            second_frames = self._frames[self._second[pairs[selfs]]]
+            jac2 = self.chain.point_jacobian_from_frames(rot, pos, second_frames, p2[selfs])
+            grad[selfs] = np.einsum("kd,kdn->kn", normals[selfs], jac2) - own[selfs]
+        rows[pairs] = grad
+        return values, rows
+
+    def _normals(
+        self, results: list[Any], p1: FloatArray, p2: FloatArray, distance: FloatArray
+    ) -> FloatArray:
+        """Unit normals ``(k, 3)`` from body 1 to body 2 in the base frame: from the witness
+        points where they are apart (coal leaves the normal unset for exact meshes), else coal's."""
+        gap = p2 - p1
+        norm = np.linalg.norm(gap, axis=1, keepdims=True)
+        from_points = gap / np.where(norm > 1e-9, norm, 1.0) * np.sign(distance)[:, None]
+        coal_normals = np.array([r.normal for r in results]).reshape(-1, 3)
+        usable = np.abs(np.linalg.norm(coal_normals, axis=1) - 1.0) < 1e-6
+        fallback = np.where(usable[:, None], coal_normals @ self._base_world[:3, :3].T, 0.0)
+        return np.asarray(np.where(norm > 1e-9, from_points, fallback))
+
+    def binding(self, values: FloatArray) -> int:
+        """Index of the pair nearest to (or deepest past) its d0."""
+        return int(np.argmin(np.asarray(values) - self.floors))

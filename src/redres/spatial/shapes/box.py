@@ -1,0 +1,82 @@
+"""An oriented box obstacle: ``kind = "box"``, keys ``center``, ``size`` [m], ``orientation``
+(unit quaternion w, x, y, z; default identity), ``name``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from redres.robots.base import FloatArray
+from redres.schema import Table
+from redres.spatial.distances import capsule_box_distance
+from redres.spatial.rotations import quaternion_to_matrix
+from redres.spatial.shapes.base import (
+    box_edges,
+    core_gap_parameter,
+    pose_matrix,
+    read_name,
+    read_point,
+    read_quaternion,
+    unit_away,
+)
+
+
+@dataclass(frozen=True)
+class BoxObstacle:
+    """A box of edge lengths ``size`` [m] centred at ``center``, turned by ``orientation``.
+
+    ``orientation`` is a unit quaternion ``(w, x, y, z)`` from the box frame to the world;
+    the identity gives an axis-aligned box.
+    """
+
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+    orientation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    name: str = ""
+    kind: ClassVar[str] = "box"
+
+    @classmethod
+    def parse(cls, table: Table, folder: Path) -> BoxObstacle:
+        table.reject_unknown(("kind", "name", "center", "size", "orientation"))
+        center = read_point(table, "center")
+        size = table.numbers("size", length=3, above=0.0)
+        orientation = read_quaternion(table, "orientation")
+        return cls(center, (size[0], size[1], size[2]), orientation, read_name(table))
+
+    @property
+    def rotation(self) -> FloatArray:
+        return quaternion_to_matrix(np.array(self.orientation))
+
+    def capsule_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        """Smallest box signed distance along the segment minus r (exact, see distances)."""
+        return capsule_box_distance(
+            a, b, radius, np.array(self.center), self.rotation, 0.5 * np.array(self.size)
+        )
+
+    def nearest_core_points(self, x: FloatArray) -> FloatArray:
+        """Nearest points ``(k, 3)`` of the solid box to points x (x itself inside)."""
+        rot, center = self.rotation, np.array(self.center)
+        local = (x - center) @ rot
+        half = 0.5 * np.array(self.size)
+        return center + np.clip(local, -half, half) @ rot.T
+
+    def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
+        t = core_gap_parameter(self.nearest_core_points, a, b)
+        x = a + t[:, None] * (b - a)
+        return x, unit_away(x, self.nearest_core_points(x))
+
+    def coal_geometry(self, exact: bool) -> tuple[Any, FloatArray]:
+        from redres.spatial.meshes import import_coal
+
+        coal = import_coal()
+        geometry = coal.Box(*(float(s) for s in self.size))
+        return geometry, pose_matrix(self.rotation, np.array(self.center))
+
+    def bounding_sphere(self) -> tuple[FloatArray, float]:
+        return np.array(self.center), 0.5 * float(np.linalg.norm(self.size))
+
+    def edges(self) -> FloatArray:
+        return box_edges(np.array(self.center), self.rotation, 0.5 * np.array(self.size))

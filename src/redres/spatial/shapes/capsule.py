@@ -1,0 +1,89 @@
+"""A capsule obstacle: ``kind = "capsule"``, keys ``start``, ``end``, ``radius`` [m], ``name``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from redres.robots.base import FloatArray
+from redres.schema import Table
+from redres.spatial.distances import capsule_capsule_distance
+from redres.spatial.shapes.base import (
+    circle_edges,
+    core_gap_parameter,
+    pose_matrix,
+    read_name,
+    read_point,
+    unit_away,
+)
+
+
+def z_to(direction: FloatArray) -> FloatArray:
+    """A rotation ``(3, 3)`` taking the z-axis to the unit vector along ``direction``."""
+    z = np.asarray(direction, dtype=float)
+    norm = float(np.linalg.norm(z))
+    z = np.array([0.0, 0.0, 1.0]) if norm < 1e-300 else z / norm
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+@dataclass(frozen=True)
+class CapsuleObstacle:
+    """Points within ``radius`` [m] of the segment ``start``–``end`` [m]."""
+
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    radius: float
+    name: str = ""
+    kind: ClassVar[str] = "capsule"
+
+    @classmethod
+    def parse(cls, table: Table, folder: Path) -> CapsuleObstacle:
+        table.reject_unknown(("kind", "name", "start", "end", "radius"))
+        return cls(
+            read_point(table, "start"),
+            read_point(table, "end"),
+            table.number("radius", above=0.0),
+            read_name(table),
+        )
+
+    def capsule_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        """:math:`d([a, b], [s, e]) - r - R`."""
+        return capsule_capsule_distance(
+            a, b, radius, np.array(self.start), np.array(self.end), self.radius
+        )
+
+    def nearest_core_points(self, x: FloatArray) -> FloatArray:
+        """Nearest points ``(k, 3)`` of the axis segment to points x."""
+        s, e = np.array(self.start), np.array(self.end)
+        d = e - s
+        t = np.clip((x - s) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+        return s + t[:, None] * d
+
+    def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
+        t = core_gap_parameter(self.nearest_core_points, a, b)
+        x = a + t[:, None] * (b - a)
+        return x, unit_away(x, self.nearest_core_points(x))
+
+    def coal_geometry(self, exact: bool) -> tuple[Any, FloatArray]:
+        from redres.spatial.meshes import import_coal
+
+        coal = import_coal()
+        s, e = np.array(self.start), np.array(self.end)
+        geometry = coal.Capsule(self.radius, float(np.linalg.norm(e - s)))
+        return geometry, pose_matrix(z_to(e - s), 0.5 * (s + e))
+
+    def bounding_sphere(self) -> tuple[FloatArray, float]:
+        s, e = np.array(self.start), np.array(self.end)
+        return 0.5 * (s + e), 0.5 * float(np.linalg.norm(e - s)) + self.radius
+
+    def edges(self) -> FloatArray:
+        s, e = np.array(self.start), np.array(self.end)
+        rot = z_to(e - s)
+        rings = [circle_edges(p, rot[:, 0], rot[:, 1], self.radius) for p in (s, e)]
+        return np.concatenate(rings + [np.array([[s, e]])])
