@@ -39,6 +39,8 @@ class StepRecord:
         iterations: solver iterations spent on this pose.
         wall_time_s: wall time spent on this pose [s].
         message: why the pose was or was not met.
+        binding: the clearance pair nearest to its d0 (``"forearm_link and 'fixture'"``), for
+            problems that name their clearance rows; empty otherwise.
     """
 
     pose: int
@@ -51,6 +53,7 @@ class StepRecord:
     iterations: int
     wall_time_s: float
     message: str = ""
+    binding: str = ""
 
 
 @dataclass(frozen=True)

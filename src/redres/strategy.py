@@ -119,6 +119,7 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     q = np.asarray(outcome.q, dtype=float)
     errors, clearance, met = step.check(q)
     min_clearance = float(np.min(clearance)) if clearance.size else float("inf")
+    binding = binding_pair(step.problem, clearance)
     message = outcome.message
     if not met:
         message = why_unmet(step, q, errors, min_clearance) + (f" ({message})" if message else "")
@@ -133,7 +134,21 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
         iterations=outcome.iterations,
         wall_time_s=wall_time_s,
         message=message,
+        binding=binding[1] if binding else "",
     )
+
+
+def binding_pair(problem: object, clearance: FloatArray) -> tuple[int, str] | None:
+    """Row and name of the clearance nearest to (or deepest past) its d0, for problems that
+    name their rows (``clearance_labels()``, with ``clearance_floors``); ``None`` otherwise."""
+    labels = getattr(problem, "clearance_labels", None)
+    if labels is None or not clearance.size:
+        return None
+    names = labels()
+    if len(names) != clearance.size:
+        return None
+    k = int(np.argmin(clearance - getattr(problem, "clearance_floors", 0.0)))
+    return k, names[k]
 
 
 def describe_target(target: FloatArray) -> str:
@@ -182,7 +197,17 @@ def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearanc
             f"best orientation error {np.degrees(errors[1]):.4g} deg > tolerance "
             f"{np.degrees(orientation_tolerance):g} deg"
         )
-    if min_clearance < problem.min_distance:
+    floors = getattr(problem, "clearance_floors", problem.min_distance)
+    clearance = problem.clearances(q)
+    binding = binding_pair(problem, clearance)
+    if binding is not None:
+        k, name = binding
+        floor = float(np.broadcast_to(floors, clearance.shape)[k])
+        if clearance[k] < floor:
+            reasons.append(
+                f"best clearance {clearance[k]:.4g} m < d0 {floor:g} m between {name}"
+            )
+    elif min_clearance < problem.min_distance:
         reasons.append(f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m")
     if not step.in_bounds(q):
         reasons.append(_bounds_reason(step, q))

@@ -33,7 +33,7 @@ from redres.errors import MissingExtraError
 from redres.robots.base import FloatArray
 from redres.spatial.chain import SerialChain
 from redres.spatial.collision_pairs import PairSet
-from redres.spatial.meshes import bvh_model, convex_hull, import_coal
+from redres.spatial.meshes import bvh_model, convex_hull, import_coal, tighten
 from redres.spatial.robot_geometry import GeometryError, LinkGeometry
 from redres.spatial.shapes.base import SpatialShape
 
@@ -134,7 +134,7 @@ class CollisionModel:
         self._model, self._data, self._geom = model, data, geom
         self._gdata = pin.GeometryData(geom)
         for request in self._gdata.distanceRequests:
-            request.enable_signed_distance = True
+            tighten(request)
         self._frames = np.array(pair_set.frames, dtype=int)
         self._local_centers = np.array(local_centers).reshape(-1, 3)
         firsts = np.array([p.first for p in pair_set.pairs], dtype=int)

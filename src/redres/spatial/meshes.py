@@ -10,6 +10,7 @@ mesh, hence ``d(hull) <= d(mesh)``.
 from __future__ import annotations
 
 import os
+import warnings
 from typing import Any
 
 import numpy as np
@@ -88,12 +89,30 @@ def transform(pose: FloatArray) -> Any:
     return coal.Transform3s(np.ascontiguousarray(pose[:3, :3]), np.ascontiguousarray(pose[:3, 3]))
 
 
+GJK_TOLERANCE = 1e-9
+"""coal's GJK/EPA convergence tolerance [m] (its default, 1e-6, is the size of the errors
+we test for)."""
+
+
+def tighten(request: Any) -> None:
+    """Ask a coal ``DistanceRequest`` for signed distances to :data:`GJK_TOLERANCE`."""
+    request.enable_signed_distance = True
+    request.gjk_tolerance = GJK_TOLERANCE
+    request.epa_tolerance = GJK_TOLERANCE
+    # Start GJK afresh each time: a guess cached from the previous call would make a
+    # distance depend on what was computed before (same input, same bytes).
+    # (coal 3 marks the flag deprecated, but setting gjk_initial_guess alone keeps the cache.)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        request.enable_cached_gjk_guess = False
+
+
 def signed_distance(
     g1: Any, pose1: FloatArray, g2: Any, pose2: FloatArray
 ) -> tuple[float, FloatArray, FloatArray]:
     """coal's signed distance [m] between two placed geometries and its witness points."""
     coal = import_coal()
     request, result = coal.DistanceRequest(), coal.DistanceResult()
-    request.enable_signed_distance = True
+    tighten(request)
     distance = coal.distance(g1, transform(pose1), g2, transform(pose2), request, result)
     return float(distance), np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())

@@ -104,12 +104,11 @@ class SpatialProblem(Problem):
         if self.collision is not None:
             return self.collision.labels
         links = self._capsules()[0]
-        names = self.spatial_chain.joint_names
         labels = []
         for k, link in enumerate(links):
-            owner = "base" if link == 0 else f"link {link} ({names[link - 1]})"
+            owner = "base" if link == 0 else f"link {link}"
             for obstacle in self.obstacles:
-                labels.append(f"capsule {k + 1} on {owner} and {obstacle.name!r}")
+                labels.append(f"capsule {k + 1} ({owner}) and {obstacle.name!r}")
         return tuple(labels)
 
     def _capsules(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:

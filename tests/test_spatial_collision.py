@@ -1,0 +1,262 @@
+"""Collision geometry: shape distances against coal and dense sampling, the collision model
+against coal on exact meshes, clearance Jacobians against finite differences, the broad phase,
+pairs (adjacent, SRDF, ignored), binding pairs, and the ur5-cell scenario end to end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pinocchio")
+coal = pytest.importorskip("coal")
+pytest.importorskip("trimesh")
+
+from redres.scenario_file import load_scenario, parse_scenario  # noqa: E402
+from redres.spatial.collision_verify import ExactClearance  # noqa: E402
+from redres.spatial.meshes import bvh_model, convex_hull, load_mesh, signed_distance  # noqa: E402
+from redres.spatial.problem import build_spatial_problem  # noqa: E402
+from redres.spatial.shapes import (  # noqa: E402
+    CylinderObstacle,
+    HalfspaceObstacle,
+    MeshObstacle,
+)
+from redres.spatial.shapes.capsule import z_to  # noqa: E402
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "src" / "redres" / "scenarios"
+FIXTURE = SCENARIOS / "meshes" / "fixture.stl"
+
+
+def _capsule_pose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3, :3] = z_to(b - a)
+    pose[:3, 3] = 0.5 * (a + b)
+    return pose
+
+
+def _coal_capsule_distance(a, b, r, geometry, pose) -> float:
+    capsule = coal.Capsule(float(r), float(np.linalg.norm(b - a)))
+    return signed_distance(capsule, _capsule_pose(a, b), geometry, pose)[0]
+
+
+def _random_capsules(rng: np.random.Generator, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    a = rng.uniform(-0.4, 0.4, (k, 3))
+    b = a + rng.normal(0.0, 0.15, (k, 3))
+    r = rng.uniform(0.0, 0.05, k)
+    return a, b, r
+
+
+def _random_quaternion(rng: np.random.Generator) -> tuple[float, float, float, float]:
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+
+
+def test_cylinder_capsule_distance_matches_coal_and_dense_sampling() -> None:
+    rng = np.random.default_rng(1)
+    cylinder = CylinderObstacle((0.05, -0.02, 0.1), 0.12, 0.3, _random_quaternion(rng))
+    geometry, pose = cylinder.coal_geometry(True)
+    a, b, r = _random_capsules(rng, 60)
+    ours = cylinder.capsule_distance(a, b, r)
+    outside = 0
+    for k in range(a.shape[0]):
+        reference = _coal_capsule_distance(a[k], b[k], r[k], geometry, pose)
+        if reference > 1e-3:  # coal's penetration depth (EPA) is approximate
+            outside += 1
+            assert ours[k] == pytest.approx(reference, abs=1e-6)
+        # Dense sampling of the axis: the minimum of the exact sdf over 20,001 points.
+        t = np.linspace(0.0, 1.0, 20001)[:, None]
+        sampled = np.min(cylinder.sdf(a[k] + t * (b[k] - a[k]))) - r[k]
+        assert ours[k] <= sampled + 1e-12
+        assert ours[k] == pytest.approx(sampled, abs=1e-6)
+    assert outside >= 20  # the comparison with coal ran on enough separated pairs
+
+
+def test_halfspace_capsule_distance_matches_coal_and_sampling() -> None:
+    rng = np.random.default_rng(2)
+    n = rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    halfspace = HalfspaceObstacle((float(n[0]), float(n[1]), float(n[2])), -0.1)
+    geometry, pose = halfspace.coal_geometry(True)
+    a, b, r = _random_capsules(rng, 40)
+    ours = halfspace.capsule_distance(a, b, r)
+    for k in range(a.shape[0]):
+        assert ours[k] == pytest.approx(
+            _coal_capsule_distance(a[k], b[k], r[k], geometry, pose), abs=1e-6
+        )
+        t = np.linspace(0.0, 1.0, 1001)[:, None]
+        sampled = np.min((a[k] + t * (b[k] - a[k])) @ n) + 0.1 - r[k]
+        assert ours[k] == pytest.approx(sampled, abs=1e-9)
+
+
+def test_mesh_obstacle_uses_its_hull_which_is_conservative() -> None:
+    rng = np.random.default_rng(3)
+    vertices, faces = load_mesh(FIXTURE)
+    mesh = MeshObstacle(
+        str(FIXTURE), (0.0, 0.0, 0.0), _random_quaternion(rng), (1, 1, 1), vertices, faces
+    )
+    exact, pose = mesh.coal_geometry(True)
+    hull, _ = mesh.coal_geometry(False)
+    a, b, r = _random_capsules(rng, 30)
+    a, b = a * 2.0, b * 2.0
+    ours = mesh.capsule_distance(a, b, r)
+    for k in range(a.shape[0]):
+        on_hull = _coal_capsule_distance(a[k], b[k], r[k], hull, pose)
+        assert ours[k] == pytest.approx(on_hull, abs=1e-9)
+        on_mesh = _coal_capsule_distance(a[k], b[k], r[k], exact, pose)
+        assert ours[k] <= on_mesh + 1e-9
+
+
+def _cell_problem(mesh_as: str = "convex_hull", margin: float | None = None):
+    text = (SCENARIOS / "ur5-cell.toml").read_text()
+    text = text.replace('mesh_as = "convex_hull"', f'mesh_as = "{mesh_as}"')
+    if margin is not None:
+        text = text.replace("[clearance]\n", f"[clearance]\nbroad_phase_margin = {margin}\n")
+    scenario = parse_scenario(text, source="<ur5-cell test>")
+    return scenario, build_spatial_problem(scenario)
+
+
+def _random_configurations(problem, rng: np.random.Generator, count: int) -> np.ndarray:
+    q0 = np.asarray(problem.initial_joints)
+    return q0 + rng.uniform(-0.6, 0.6, (count, q0.size))
+
+
+def _exact_reference(scenario, problem, q: np.ndarray) -> np.ndarray:
+    """coal on exact meshes, placed with an independent FK (yourdfpy), no broad phase."""
+    import yourdfpy
+
+    model = yourdfpy.URDF.load(scenario.robot.urdf_path, load_meshes=False)
+    names = problem.spatial_chain.joint_names
+    model.update_cfg(dict(zip(names, q, strict=True)))
+    exact = ExactClearance(scenario.clearance.collision, scenario.obstacles)
+    base = scenario.robot.base_link
+    return np.array([v for v, _, _ in exact.pairs(lambda link: model.get_transform(link, base))])
+
+
+def test_exact_mesh_clearances_match_coal_on_random_configurations() -> None:
+    """mesh_as = "mesh" with no broad phase cut-off: pinocchio's placements and the chain's
+    frames against yourdfpy's FK and coal called directly, to 1e-6 m."""
+    scenario, problem = _cell_problem("mesh", margin=100.0)
+    rng = np.random.default_rng(4)
+    for q in _random_configurations(problem, rng, 8):
+        ours = problem.clearances(q)
+        reference = _exact_reference(scenario, problem, q)
+        separated = reference > 1e-6  # meshes overlapping: coal reports 0 on BVH pairs
+        assert separated.sum() > 30
+        np.testing.assert_allclose(ours[separated], reference[separated], atol=1e-6)
+
+
+def test_hull_clearances_are_conservative_and_broad_phase_keeps_exact_values() -> None:
+    scenario, problem = _cell_problem()
+    _, wide = _cell_problem(margin=100.0)
+    rng = np.random.default_rng(5)
+    qs = _random_configurations(problem, rng, 16)
+    batched = problem.clearances(qs)
+    everything = wide.clearances(qs)
+    floors = problem.clearance_floors + problem.collision.margin
+    near = everything < floors
+    np.testing.assert_array_equal(batched[near], everything[near])
+    assert np.all(batched <= everything + 1e-12)  # the broad phase values are lower bounds
+    assert np.all(batched[~near] >= floors[None].repeat(len(qs), 0)[~near])
+    for q, row in zip(qs[:4], everything[:4], strict=True):
+        reference = _exact_reference(scenario, problem, q)
+        assert np.all(row <= reference + 1e-7)  # hulls hold their meshes
+
+
+def test_clearance_jacobian_matches_finite_differences() -> None:
+    """Every pair the narrow phase computes (obstacle and link pairs, separated or not)."""
+    _, problem = _cell_problem()
+    rng = np.random.default_rng(6)
+    checked = 0
+    for q in _random_configurations(problem, rng, 6):
+        values, jac = problem.clearance_jacobian(q)
+        np.testing.assert_allclose(values, problem.clearances(q), atol=1e-12)
+        h = 1e-6
+        fd = np.zeros_like(jac)
+        for j in range(q.size):
+            step = np.zeros(q.size)
+            step[j] = h
+            fd[:, j] = (problem.clearances(q + step) - problem.clearances(q - step)) / (2 * h)
+        # Pairs the broad phase leaves out have zero rows (inactive by the margin).
+        active = (values < problem.clearance_floors + problem.collision.margin) | np.any(
+            jac != 0.0, axis=1
+        )
+        np.testing.assert_allclose(jac[active], fd[active], atol=1e-5)
+        checked += int(active.sum())
+    assert checked >= 30
+
+
+def test_capsule_mode_jacobians_for_new_shapes(tmp_path: Path) -> None:
+    text = (SCENARIOS / "panda-circle.toml").read_text()
+    text = text.replace(
+        "[clearance]",
+        '[[obstacles]]\nkind = "cylinder"\nname = "post"\ncenter = [0.3, -0.25, 0.4]\n'
+        "radius = 0.04\nlength = 0.5\norientation = [0.96, 0.2, 0.0, 0.2]\n\n"
+        '[[obstacles]]\nkind = "halfspace"\nname = "floor"\nnormal = [0, 0, 1]\noffset = 0.02\n\n'
+        "[clearance]",
+    )
+    scenario = parse_scenario(text, source="<panda cylinder>")
+    problem = build_spatial_problem(scenario)
+    q = np.asarray(problem.initial_joints)
+    values, jac = problem.clearance_jacobian(q)
+    h = 1e-6
+    for j in range(q.size):
+        step = np.zeros(q.size)
+        step[j] = h
+        fd = (problem.clearances(q + step) - problem.clearances(q - step)) / (2 * h)
+        np.testing.assert_allclose(jac[:, j], fd, atol=1e-5)
+    labels = problem.clearance_labels()
+    assert len(labels) == values.size and "'post'" in labels[1]
+
+
+def test_pairs_skip_adjacent_srdf_and_ignored() -> None:
+    scenario = load_scenario("ur5-cell")
+    pairs = scenario.clearance.collision.pairs
+    labels = {p.label for p in pairs}
+    assert "base_link and 'floor'" not in labels  # ignore_pairs
+    assert "shoulder_link and 'floor'" in labels
+    assert "base_link and shoulder_link" not in labels  # adjacent
+    assert "forearm_link and wrist_2_link" not in labels  # SRDF
+    assert "base_link and forearm_link" in labels
+    assert all(p.min_distance == 0.01 for p in pairs if not p.with_obstacle)
+
+
+@pytest.mark.parametrize(
+    "method",
+    [
+        "slsqp",
+        "gradient_projection",
+        "extended_jacobian",
+        "pattern_search",
+        "sampled_dynamic_programming",
+    ],
+)
+def test_ur5_cell_every_method_meets_every_pose_and_verifies(method: str) -> None:
+    from redres import resolve
+    from redres.spatial.verify import verify_spatial_trajectory
+
+    import dataclasses
+
+    scenario = load_scenario("ur5-cell")
+    # The first 8 of the 36 poses (80 deg of the circle) keep the test short.
+    problem = dataclasses.replace(build_spatial_problem(scenario), targets=scenario.targets[:8])
+    options = {"redundant_joint": 6} if method == "sampled_dynamic_programming" else {}
+    result = resolve(problem, method=method, options=options)
+    assert result.status == "success", result.message
+    check = verify_spatial_trajectory(scenario, result.trajectory, expect_complete=False)
+    assert check.ok, check.failures
+    assert check.poses_checked == 8
+    assert all(step.binding for step in result.steps)
+
+
+def test_verifier_names_the_pair_of_a_collision() -> None:
+    from redres.spatial.verify import verify_spatial_trajectory
+
+    scenario = load_scenario("ur5-cell")
+    q0 = np.asarray(scenario.robot.initial_joints)
+    down = q0.copy()
+    down[1] += 0.9  # the upper arm swings down through the table
+    check = verify_spatial_trajectory(scenario, np.array([q0, down]), expect_complete=False)
+    assert not check.ok
+    assert any("between" in f and "'table'" in f for f in check.failures), check.failures
