@@ -15,7 +15,7 @@ pytest.importorskip("trimesh")
 
 from redres.scenario_file import load_scenario, parse_scenario  # noqa: E402
 from redres.spatial.collision_verify import ExactClearance  # noqa: E402
-from redres.spatial.meshes import bvh_model, convex_hull, load_mesh, signed_distance  # noqa: E402
+from redres.spatial.meshes import load_mesh, signed_distance  # noqa: E402
 from redres.spatial.problem import build_spatial_problem  # noqa: E402
 from redres.spatial.shapes import (  # noqa: E402
     CylinderObstacle,
@@ -233,10 +233,10 @@ def test_pairs_skip_adjacent_srdf_and_ignored() -> None:
     ],
 )
 def test_ur5_cell_every_method_meets_every_pose_and_verifies(method: str) -> None:
+    import dataclasses
+
     from redres import resolve
     from redres.spatial.verify import verify_spatial_trajectory
-
-    import dataclasses
 
     scenario = load_scenario("ur5-cell")
     # The first 8 of the 36 poses (80 deg of the circle) keep the test short.
@@ -260,3 +260,91 @@ def test_verifier_names_the_pair_of_a_collision() -> None:
     check = verify_spatial_trajectory(scenario, np.array([q0, down]), expect_complete=False)
     assert not check.ok
     assert any("between" in f and "'table'" in f for f in check.failures), check.failures
+
+
+def _cell_file(tmp_path: Path, *changes: tuple[str, str]) -> Path:
+    text = (SCENARIOS / "ur5-cell.toml").read_text()
+    for old, new in changes:
+        assert old in text, f"test setup: {old!r} not in the scenario"
+        text = text.replace(old, new, 1)
+    path = tmp_path / "cell.toml"
+    path.write_text(text)
+    return path
+
+
+def _one_line_exit_2(path: Path, tmp_path: Path, capsys) -> str:
+    from redres.cli import main
+
+    out = tmp_path / "out"
+    code = main(["run", str(path), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith(f"error: {path}: ") and err.count("\n") == 1, err
+    assert not out.exists()
+    return err
+
+
+FIXTURE_KEY = 'package = "redres:scenarios/meshes/fixture.stl"'
+
+
+def test_missing_mesh_file_is_one_line_exit_2(tmp_path: Path, capsys) -> None:
+    path = _cell_file(tmp_path, (FIXTURE_KEY, 'file = "parts/missing.stl"'))
+    err = _one_line_exit_2(path, tmp_path, capsys)
+    assert "obstacles[1].file" in err and "missing.stl: no such mesh file" in err
+
+
+def test_a_file_that_is_not_a_mesh_is_one_line_exit_2(tmp_path: Path, capsys) -> None:
+    (tmp_path / "notes.stl").write_text("these are my notes, not a mesh\n")
+    path = _cell_file(tmp_path, (FIXTURE_KEY, 'file = "notes.stl"'))
+    err = _one_line_exit_2(path, tmp_path, capsys)
+    assert "notes.stl: not a" in err
+
+
+def test_srdf_naming_an_unknown_link_is_one_line_exit_2(tmp_path: Path, capsys) -> None:
+    srdf = tmp_path / "arm.srdf"
+    srdf.write_text(
+        '<robot name="ur5"><disable_collisions link1="base_link" link2="elbow_link"/></robot>'
+    )
+    path = _cell_file(
+        tmp_path, ('srdf = "redres:scenarios/robots/ur5/ur5.srdf"', 'srdf = "arm.srdf"')
+    )
+    err = _one_line_exit_2(path, tmp_path, capsys)
+    assert f"{srdf}: <disable_collisions> names unknown link 'elbow_link'" in err
+
+
+def test_unresolvable_package_uri_is_one_line_exit_2(tmp_path: Path, capsys) -> None:
+    urdf = tmp_path / "ur5_robot.urdf"
+    urdf.write_bytes((SCENARIOS / "robots" / "ur5" / "ur5_robot.urdf").read_bytes())
+    path = _cell_file(
+        tmp_path,
+        ('package = "redres:scenarios/robots/ur5/ur5_robot.urdf"', 'file = "ur5_robot.urdf"'),
+    )
+    err = _one_line_exit_2(path, tmp_path, capsys)
+    assert f"{urdf}: link 'base_link' <collision>: cannot resolve 'package://" in err
+    # With package_dirs pointing at a folder holding the meshes, the same file loads.
+    meshes = tmp_path / "pkg" / "meshes" / "ur5" / "collision"
+    meshes.mkdir(parents=True)
+    for stl in (SCENARIOS / "robots" / "ur5" / "meshes" / "ur5" / "collision").iterdir():
+        (meshes / stl.name).write_bytes(stl.read_bytes())
+    text = path.read_text().replace(
+        'file = "ur5_robot.urdf"', 'file = "ur5_robot.urdf"\npackage_dirs = ["pkg"]'
+    )
+    path.write_text(text)
+    scenario = load_scenario(path)
+    assert len(scenario.clearance.collision.elements) == 8
+    # A collision mesh that is not a mesh names the URDF and the mesh file.
+    (meshes / "forearm.stl").write_text("solid nothing\nendsolid nothing\n")
+    err = _one_line_exit_2(path, tmp_path, capsys)
+    assert f"{urdf}: link 'forearm_link' <collision>: {meshes / 'forearm.stl'}: not a" in err
+
+
+def test_a_pose_that_cannot_keep_clear_names_the_binding_pair() -> None:
+    """The wall moved into the forearm's way: the redundancy (a spin about the tool axis) cannot
+    help, so the method stops, naming the pair."""
+    from redres import resolve
+
+    text = (SCENARIOS / "ur5-cell.toml").read_text().replace("offset = -0.2 ", "offset = -0.16 ")
+    scenario = parse_scenario(text, source="<ur5-cell wall>")
+    result = resolve(build_spatial_problem(scenario), method="slsqp")
+    assert result.status == "infeasible"
+    assert "forearm_link and 'wall'" in result.message, result.message

@@ -138,6 +138,10 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     )
 
 
+ACTIVE_CLEARANCE_M = 1e-4
+"""A clearance within this of its d0 [m] is named as what holds an unmet pose back."""
+
+
 def binding_pair(problem: object, clearance: FloatArray) -> tuple[int, str] | None:
     """Row and name of the clearance nearest to (or deepest past) its d0, for problems that
     name their rows (``clearance_labels()``, with ``clearance_floors``); ``None`` otherwise."""
@@ -204,9 +208,10 @@ def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearanc
         k, name = binding
         floor = float(np.broadcast_to(floors, clearance.shape)[k])
         if clearance[k] < floor:
-            reasons.append(
-                f"best clearance {clearance[k]:.4g} m < d0 {floor:g} m between {name}"
-            )
+            reasons.append(f"best clearance {clearance[k]:.4g} m < d0 {floor:g} m between {name}")
+        elif clearance[k] < floor + ACTIVE_CLEARANCE_M and reasons:
+            # The pose is missed elsewhere while a pair sits on its d0: say which holds it.
+            reasons.append(f"held at clearance {clearance[k]:.4g} m (d0 {floor:g} m) by {name}")
     elif min_clearance < problem.min_distance:
         reasons.append(f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m")
     if not step.in_bounds(q):
