@@ -8,9 +8,10 @@ qhull: :math:`d_{hull} \le d_{mesh}`, conservative) or exact BVH models (``mesh_
 For a configuration q every pair p of :class:`~redres.spatial.collision_pairs.PairSet` gets a
 clearance :math:`d_p(q)` [m]:
 
-* **broad phase**: a ball of radius :math:`\rho_e` around a centre :math:`c_e` fixed on each
-  element's chain frame (batched over configurations with the chain's forward kinematics)
-  gives the lower bound :math:`\ell_p = \|c_e - c_f\| - \rho_e - \rho_f \le d_p`; a pair with
+* **broad phase**: a capsule fixed on each element's chain frame holds the element (batched
+  over configurations with the chain's forward kinematics); its distance to the obstacle
+  (the shape's ``broad_phase_distance``) or to the other element's capsule is a lower bound
+  :math:`\ell_p \le d_p`; a pair with
   :math:`\ell_p \ge d_{0,p} + m` (m the ``broad_phase_margin``) cannot bind and keeps
   :math:`d_p := \ell_p` (a conservative value, > d0 + m);
 * **narrow phase**: the other pairs get coal's signed distance with witness points
@@ -33,6 +34,7 @@ from redres.errors import MissingExtraError
 from redres.robots.base import FloatArray
 from redres.spatial.chain import SerialChain
 from redres.spatial.collision_pairs import PairSet
+from redres.spatial.distances import point_segment_distance, segment_segment_distance
 from redres.spatial.meshes import bvh_model, convex_hull, import_coal, tighten
 from redres.spatial.robot_geometry import GeometryError, LinkGeometry
 from redres.spatial.shapes.base import SpatialShape
@@ -60,10 +62,23 @@ def element_geometry(element: LinkGeometry, exact: bool) -> Any:
     return coal.Sphere(element.size[0])
 
 
-def bounding_ball(points: FloatArray) -> tuple[FloatArray, float]:
-    """A ball ``(centre, radius)`` holding the points: the box centre, the farthest point."""
-    center = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    return center, float(np.max(np.linalg.norm(points - center, axis=1)))
+def bounding_capsule(points: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+    r"""A capsule ``(a, b, radius)`` holding the points: axis along their principal direction u
+    through their centroid c, ends where the farthest points along u still fit in the radius,
+    then the radius :math:`\max_p d(p, [a, b])` so that every point is inside."""
+    center = points.mean(axis=0)
+    spread = points - center
+    u = np.linalg.svd(spread, full_matrices=False)[2][0] if len(points) > 1 else np.eye(3)[0]
+    t = spread @ u
+    rho = np.linalg.norm(spread - t[:, None] * u, axis=1)
+    radius = float(rho.max())
+    slack = np.sqrt(np.maximum(radius**2 - rho**2, 0.0))
+    lo, hi = float(np.min(t + slack)), float(np.max(t - slack))
+    if lo > hi:
+        lo = hi = 0.5 * (lo + hi)
+    a, b = center + lo * u, center + hi * u
+    radius = float(np.max(point_segment_distance(points, a, b)))
+    return a, b, radius * (1.0 + 1e-9) + 1e-12  # rounding must not cut a point off
 
 
 class CollisionModel:
@@ -107,7 +122,7 @@ class CollisionModel:
         self._q_index, self._q_cos = self._joint_slots(model, chain)
         self._q0 = pin.neutral(model)
         geom = pin.GeometryModel()
-        local_centers, radii = [], []
+        ends_a, ends_b, radii = [], [], []
         for element in pair_set.elements:
             frame_id = model.getFrameId(element.link, pin.BODY)
             frame = model.frames[frame_id]
@@ -116,18 +131,16 @@ class CollisionModel:
             geom.addGeometryObject(
                 pin.GeometryObject(element.name, frame.parentJoint, frame_id, placement, geometry)
             )
-            center, radius = bounding_ball(element.local_points())
-            local_centers.append(frame.placement.act(center))
+            # Bounding capsule in the joint frame (= the chain frame the element rides on).
+            a, b, radius = bounding_capsule(element.local_points())
+            ends_a.append(frame.placement.act(a))
+            ends_b.append(frame.placement.act(b))
             radii.append(radius)
         n_elements = len(pair_set.elements)
-        obstacle_centers, obstacle_radii = [], []
         for k, obstacle in enumerate(obstacles):
             geometry, pose = obstacle.coal_geometry(exact_meshes)
             placement = pin.SE3(world_base @ pose)
             geom.addGeometryObject(pin.GeometryObject(f"obstacle {k}", 0, 0, placement, geometry))
-            center, radius = obstacle.bounding_sphere()
-            obstacle_centers.append(center)
-            obstacle_radii.append(radius)
         for pair in pair_set.pairs:
             second = n_elements + pair.second if pair.with_obstacle else pair.second
             geom.addCollisionPair(pin.CollisionPair(pair.first, second))
@@ -136,21 +149,15 @@ class CollisionModel:
         for request in self._gdata.distanceRequests:
             tighten(request)
         self._frames = np.array(pair_set.frames, dtype=int)
-        self._local_centers = np.array(local_centers).reshape(-1, 3)
-        firsts = np.array([p.first for p in pair_set.pairs], dtype=int)
-        seconds = np.array([p.second for p in pair_set.pairs], dtype=int)
-        self._first, self._second = firsts, seconds
+        self._local_a = np.array(ends_a).reshape(-1, 3)
+        self._local_b = np.array(ends_b).reshape(-1, 3)
+        self._radii = np.array(radii, dtype=float)
+        self._obstacles = obstacles
+        self._first = np.array([p.first for p in pair_set.pairs], dtype=int)
+        self._second = np.array([p.second for p in pair_set.pairs], dtype=int)
         self._with_obstacle = np.array([p.with_obstacle for p in pair_set.pairs], dtype=bool)
-        # Padded by one entry so that index 0 is valid when a kind of pair is absent.
-        element_radii = np.append(np.array(radii, dtype=float), 0.0)
-        obstacle_r = np.append(np.array(obstacle_radii, dtype=float), 0.0)
-        obstacle_of = np.where(self._with_obstacle, seconds, 0)
-        element_of = np.where(self._with_obstacle, 0, seconds)
-        self._obstacle_of, self._element_of = obstacle_of, element_of
-        self._pair_radius = element_radii[firsts] + np.where(
-            self._with_obstacle, obstacle_r[obstacle_of], element_radii[element_of]
-        )
-        self._obstacle_centers = np.vstack([np.array(obstacle_centers).reshape(-1, 3), np.zeros(3)])
+        self._obstacle_pairs = np.flatnonzero(self._with_obstacle)
+        self._self_pairs = np.flatnonzero(~self._with_obstacle)
         self.floors = np.array([p.min_distance for p in pair_set.pairs], dtype=float)
         self.labels = tuple(p.label for p in pair_set.pairs)
         self._exact_meshes = exact_meshes
@@ -183,19 +190,24 @@ class CollisionModel:
         return len(self.labels)
 
     def lower_bounds(self, rot: FloatArray, pos: FloatArray) -> FloatArray:
-        """Broad-phase bounds :math:`\\ell_p` ``(B, P)`` [m] from chain frames ``(B, n+2, ...)``."""
-        centers = pos[:, self._frames] + np.einsum(
-            "bkij,kj->bki", rot[:, self._frames], self._local_centers
-        )
-        first = centers[:, self._first]
-        other = np.where(
-            self._with_obstacle[None, :, None],
-            self._obstacle_centers[self._obstacle_of][None],
-            centers[:, self._element_of],
-        )
-        with np.errstate(invalid="ignore"):
-            bound = np.linalg.norm(first - other, axis=-1) - self._pair_radius
-        return np.where(np.isnan(bound), -np.inf, bound)
+        r"""Broad-phase bounds :math:`\ell_p \le d_p` ``(B, P)`` [m] from chain frames: each
+        element's bounding capsule against the obstacle (the shape's own cheap bound) or
+        against the other element's capsule (segment distance minus both radii)."""
+        frame_rot, frame_pos = rot[:, self._frames], pos[:, self._frames]
+        a = frame_pos + np.einsum("bkij,kj->bki", frame_rot, self._local_a)
+        b = frame_pos + np.einsum("bkij,kj->bki", frame_rot, self._local_b)
+        bound = np.empty((rot.shape[0], self.n_pairs))
+        if self._obstacle_pairs.size:
+            per_obstacle = np.stack(
+                [o.broad_phase_distance(a, b, self._radii) for o in self._obstacles], axis=-1
+            )  # (B, elements, obstacles)
+            pairs = self._obstacle_pairs
+            bound[:, pairs] = per_obstacle[:, self._first[pairs], self._second[pairs]]
+        if self._self_pairs.size:
+            i, j = self._first[self._self_pairs], self._second[self._self_pairs]
+            gap = segment_segment_distance(a[:, i], b[:, i], a[:, j], b[:, j])
+            bound[:, self._self_pairs] = gap - self._radii[i] - self._radii[j]
+        return bound
 
     def _narrow(self, q: FloatArray, pairs: np.ndarray) -> list[Any]:
         pin = self._pin
@@ -260,6 +272,15 @@ class CollisionModel:
         usable = np.abs(np.linalg.norm(coal_normals, axis=1) - 1.0) < 1e-6
         fallback = np.where(usable[:, None], coal_normals @ self._base_world[:3, :3].T, 0.0)
         return np.asarray(np.where(norm > 1e-9, from_points, fallback))
+
+    def all_distances(self, q: FloatArray) -> int:
+        """pinocchio's ``computeDistances`` on every pair of one configuration (no broad phase,
+        no values read back): the floor of what the geometry costs, for benchmarks."""
+        return int(
+            self._pin.computeDistances(
+                self._model, self._data, self._geom, self._gdata, self.pin_configuration(q)
+            )
+        )
 
     def binding(self, values: FloatArray) -> int:
         """Index of the pair nearest to (or deepest past) its d0."""

@@ -12,7 +12,8 @@ Each shape is one module (:mod:`.sphere`, :mod:`.capsule`, :mod:`.box`, :mod:`.c
   :math:`\partial d / \partial q = \hat u^\top J(x)` by the envelope theorem);
 * a coal collision object and its placement (:meth:`SpatialShape.coal_geometry`) for the
   collision-geometry clearance and for the verifier;
-* a bounding sphere for the broad phase and edges for drawing.
+* a cheap lower bound of the capsule distance (:meth:`SpatialShape.broad_phase_distance`), a
+  bounding sphere, and edges for drawing.
 
 The assemblers (:func:`redres.spatial.obstacles.capsule_clearances`,
 :class:`redres.spatial.problem.SpatialProblem`, the collision model) loop over shapes they
@@ -47,6 +48,10 @@ class SpatialShape(Protocol):
 
     def capsule_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
         """Signed distances ``(..., k)`` [m] of capsules ``a, b (..., k, 3)``, radii ``(k,)``."""
+        ...
+
+    def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        """A cheap lower bound ``(..., k)`` [m] of :meth:`capsule_distance` (broad phase)."""
         ...
 
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -46,8 +47,9 @@ class BoxObstacle:
         orientation = read_quaternion(table, "orientation")
         return cls(center, (size[0], size[1], size[2]), orientation, read_name(table))
 
-    @property
+    @cached_property
     def rotation(self) -> FloatArray:
+        """Shape frame to base frame ``(3, 3)`` (computed once: every distance needs it)."""
         return quaternion_to_matrix(np.array(self.orientation))
 
     def capsule_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
@@ -62,6 +64,19 @@ class BoxObstacle:
         local = (x - center) @ rot
         half = 0.5 * np.array(self.size)
         return center + np.clip(local, -half, half) @ rot.T
+
+    def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        r"""A cheap lower bound of :meth:`capsule_distance` (separating axes): along each box
+        axis :math:`e_i` the segment's interval :math:`[\min, \max](e_i \cdot (x - c))` and the
+        box's :math:`[-h_i, h_i]` are at least their gap apart, so
+        :math:`d \ge \max_i \mathrm{gap}_i - r` (and :math:`-\min_i h_i - r` inside)."""
+        rot, center = self.rotation, np.array(self.center)
+        half = 0.5 * np.array(self.size)
+        pa = (np.asarray(a) - center) @ rot
+        pb = (np.asarray(b) - center) @ rot
+        gap = np.maximum(np.minimum(pa, pb) - half, -np.maximum(pa, pb) - half)
+        bound = np.maximum(np.max(gap, axis=-1), -float(np.min(half)))
+        return np.asarray(bound - radius)
 
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         t = core_gap_parameter(self.nearest_core_points, a, b)

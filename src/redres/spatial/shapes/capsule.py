@@ -65,6 +65,10 @@ class CapsuleObstacle:
         t = np.clip((x - s) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
         return s + t[:, None] * d
 
+    def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        """A cheap lower bound of :meth:`capsule_distance`: here the exact value."""
+        return self.capsule_distance(a, b, radius)
+
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         t = core_gap_parameter(self.nearest_core_points, a, b)
         x = a + t[:, None] * (b - a)

@@ -14,6 +14,7 @@ bracketing grid and golden-section search; the nearest point of the solid clamps
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from redres.robots.base import FloatArray
 from redres.schema import Table
-from redres.spatial.distances import to_box_frame
+from redres.spatial.distances import capsule_capsule_distance, to_box_frame
 from redres.spatial.rotations import quaternion_to_matrix
 from redres.spatial.shapes.base import (
     circle_edges,
@@ -57,8 +58,9 @@ class CylinderObstacle:
             read_name(table),
         )
 
-    @property
+    @cached_property
     def rotation(self) -> FloatArray:
+        """Shape frame to base frame ``(3, 3)`` (computed once: every distance needs it)."""
         return quaternion_to_matrix(np.array(self.orientation))
 
     def sdf(self, x: FloatArray) -> FloatArray:
@@ -97,6 +99,13 @@ class CylinderObstacle:
         ends = np.minimum(sdf_at(np.zeros(t.size)), sdf_at(np.ones(t.size)))
         best = np.minimum(sdf_at(t), ends).reshape(shape[:-1])
         return np.asarray(best - radius)
+
+    def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        """A lower bound of :meth:`capsule_distance`: the distance from the capsule around the
+        axis (radius R, same length), which holds the cylinder."""
+        axis = 0.5 * self.length * self.rotation[:, 2]
+        c = np.array(self.center)
+        return capsule_capsule_distance(a, b, radius, c - axis, c + axis, self.radius)
 
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         t = core_gap_parameter(self.nearest_core_points, a, b)

@@ -47,6 +47,10 @@ class HalfspaceObstacle:
         lower = np.minimum(np.asarray(a) @ n, np.asarray(b) @ n)
         return np.asarray(lower - self.offset - radius)
 
+    def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        """A cheap lower bound of :meth:`capsule_distance`: here the exact value."""
+        return self.capsule_distance(a, b, radius)
+
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         n = np.array(self.normal)
         x = np.where(((a @ n) <= (b @ n))[:, None], a, b)

@@ -20,6 +20,7 @@ import numpy as np
 
 from redres.robots.base import FloatArray
 from redres.schema import Table
+from redres.spatial.distances import capsule_sphere_distance
 from redres.spatial.meshes import MeshError, bvh_model, convex_hull, load_mesh, signed_distance
 from redres.spatial.rotations import quaternion_to_matrix
 from redres.spatial.shapes.base import pose_matrix, read_name, read_point, read_quaternion
@@ -129,6 +130,12 @@ class MeshObstacle:
                 out[i, k] = self._capsule_query(flat_a[i, k], flat_b[i, k], r[k])[0]
         return out.reshape(shape[:-1])
 
+    def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        """A lower bound of :meth:`capsule_distance`: the distance from the mesh's bounding
+        ball."""
+        center, ball = self.bounding_sphere()
+        return capsule_sphere_distance(a, b, radius, center, ball)
+
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         r"""Axis point :math:`x = p_1 + r\,\hat u` and :math:`\hat u = (p_1 - p_2)/\|p_1 - p_2\|`
         from coal's witness points, with a zero-radius capsule (so p_1 lies on the axis)."""
@@ -142,10 +149,15 @@ class MeshObstacle:
         return np.array(points).reshape(-1, 3), np.array(units).reshape(-1, 3)
 
     def bounding_sphere(self) -> tuple[FloatArray, float]:
+        cached = self.__dict__.get("_ball")
+        if cached is not None:
+            return cached
         world = self.world_vertices()
         lo, hi = world.min(axis=0), world.max(axis=0)
         center = 0.5 * (lo + hi)
-        return center, float(np.max(np.linalg.norm(world - center, axis=1)))
+        ball = (center, float(np.max(np.linalg.norm(world - center, axis=1))))
+        object.__setattr__(self, "_ball", ball)
+        return ball
 
     def edges(self) -> FloatArray:
         world = self.world_vertices()

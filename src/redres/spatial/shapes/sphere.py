@@ -32,6 +32,10 @@ class SphereObstacle:
         """:math:`d([a, b], c) - r - R`."""
         return capsule_sphere_distance(a, b, radius, np.array(self.center), self.radius)
 
+    def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
+        """A cheap lower bound of :meth:`capsule_distance`: here the exact value."""
+        return self.capsule_distance(a, b, radius)
+
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         r""":math:`t^* = \mathrm{clip}((c - a)\cdot(b - a)/\|b - a\|^2, 0, 1)`, away from c."""
         ab = b - a
