@@ -348,3 +348,23 @@ def test_a_pose_that_cannot_keep_clear_names_the_binding_pair() -> None:
     result = resolve(build_spatial_problem(scenario), method="slsqp")
     assert result.status == "infeasible"
     assert "forearm_link and 'wall'" in result.message, result.message
+
+
+def test_result_folder_carries_the_meshes_it_names(tmp_path: Path) -> None:
+    """A scenario naming a mesh and an SRDF beside it: the result folder loads again."""
+    from redres.runner import load_result_dir, run_scenario
+
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "ring.stl").write_bytes(FIXTURE.read_bytes())
+    (tmp_path / "ur5.srdf").write_bytes((SCENARIOS / "robots" / "ur5" / "ur5.srdf").read_bytes())
+    path = _cell_file(
+        tmp_path,
+        (FIXTURE_KEY, 'file = "parts/ring.stl"'),
+        ('srdf = "redres:scenarios/robots/ur5/ur5.srdf"', 'srdf = "ur5.srdf"'),
+        ("steps = 36 ", "steps = 2 \nstep_deg = 5 "),
+    )
+    out = tmp_path / "out"
+    run_scenario(load_scenario(path), out_dir=out, method="gradient_projection")
+    assert (out / "parts" / "ring.stl").read_bytes() == FIXTURE.read_bytes()
+    assert (out / "ur5.srdf").is_file()
+    assert load_result_dir(out) is not None

@@ -40,6 +40,11 @@ def write_spatial_scenario_copy(out_dir: Path, scenario: SpatialScenario, header
         target.parent.mkdir(parents=True, exist_ok=True)
         if Path(scenario.robot.urdf_path).resolve() != target.resolve():
             shutil.copyfile(scenario.robot.urdf_path, target)
+    for relative, source in scenario.data_files:  # meshes, SRDF below the scenario's folder
+        target = out_dir / relative
+        if Path(source).resolve() != target.resolve():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source, target)
     if scenario.poses_file is not None:
         for line in _path_table_lines(scenario.text):
             name, _, raw = line.partition("=")

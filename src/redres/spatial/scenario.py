@@ -111,3 +111,6 @@ class SpatialScenario(Scenario):
     obstacles: tuple[Obstacle, ...]  # type: ignore[assignment]
     tolerance: SpatialToleranceSpec
     clearance: SpatialClearanceSpec
+    data_files: tuple[tuple[str, str], ...] = ()
+    """Files the scenario names below its own folder (mesh obstacles, SRDF, collision meshes):
+    ``(path relative to the scenario file, absolute path)``, copied with the scenario."""

@@ -81,7 +81,29 @@ def parse_spatial_scenario(root: Table, text: str, base_dir: Path | None) -> Spa
         source=source,
         text=text,
         poses_file=poses_file,
+        data_files=_data_files(base_dir, robot, obstacles, clearance),
     )
+
+
+def _data_files(
+    base_dir: Path | None,
+    robot: UrdfRobotSpec,
+    obstacles: tuple[Obstacle, ...],
+    clearance: SpatialClearanceSpec,
+) -> tuple[tuple[str, str], ...]:
+    """The files a result folder needs beside ``scenario.toml`` to load it again: those below
+    the scenario's folder (others are found where they are)."""
+    if base_dir is None:
+        return ()
+    named = [str(getattr(o, "file", "")) for o in obstacles] + [robot.srdf]
+    if clearance.collision is not None:
+        named += [e.file for e in clearance.collision.elements]
+    folder = base_dir.resolve()
+    found: dict[str, str] = {}
+    for name in named:
+        if name and Path(name).is_relative_to(folder):
+            found[str(Path(name).relative_to(folder))] = name
+    return tuple(sorted(found.items()))
 
 
 def _urdf_path(table: Table, folder: Path) -> tuple[Path, tuple[str, str]]:
