@@ -368,3 +368,39 @@ def test_result_folder_carries_the_meshes_it_names(tmp_path: Path) -> None:
     assert (out / "parts" / "ring.stl").read_bytes() == FIXTURE.read_bytes()
     assert (out / "ur5.srdf").is_file()
     assert load_result_dir(out) is not None
+
+
+def test_fitted_capsules_hold_the_meshes_and_run_on_the_capsule_path() -> None:
+    """geometry = "fitted_capsules": one capsule per element, conservative against the exact
+    meshes (checked on random configurations), solved and verified on the capsule path."""
+    from redres import resolve
+    from redres.spatial.verify import verify_spatial_trajectory
+
+    text = (SCENARIOS / "ur5-cell.toml").read_text()
+    for line in ("self_collision = true", "self_min_distance = 0.01", 'mesh_as = "convex_hull"'):
+        text = text.replace(line, "")
+    text = text.replace('ignore_pairs = [["base_link", "floor"]]', "")
+    text = text.replace('geometry = "collision"', 'geometry = "fitted_capsules"')
+    # Fatter than the meshes: the floor and the wall move away (the base's capsule is on it).
+    text = text.replace("offset = -0.2 ", "offset = -0.3 ").replace(
+        "offset = -0.005 ", "offset = -0.2 "
+    )
+    scenario = parse_scenario(text, source="<ur5 fitted>")
+    assert scenario.clearance.collision is None and len(scenario.clearance.capsules) == 8
+    problem = build_spatial_problem(scenario)
+    exact_scenario, exact_problem = _cell_problem("mesh", margin=100.0)
+    rng = np.random.default_rng(8)
+    for q in _random_configurations(problem, rng, 4):
+        capsules = problem.clearances(q).reshape(8, -1)  # capsule-major, 4 obstacles
+        meshes = _exact_reference(exact_scenario, exact_problem, q)
+        labels = exact_problem.clearance_labels()
+        for p, label in enumerate(labels):
+            pair = exact_scenario.clearance.collision.pairs[p]
+            if pair.with_obstacle and exact_scenario.obstacles[pair.second].name in (
+                "table",
+                "fixture",
+            ):
+                assert capsules[pair.first, pair.second] <= meshes[p] + 1e-9, label
+    result = resolve(problem, method="gradient_projection")
+    assert result.status == "success", result.message
+    assert verify_spatial_trajectory(scenario, result.trajectory).ok

@@ -10,15 +10,18 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from redres.schema import Table
-from redres.spatial.collision_pairs import PairSet, build_pairs
+from redres.spatial.collision_pairs import PairSet, build_pairs, chain_link_names, link_frames
 from redres.spatial.obstacles import Obstacle
 from redres.spatial.robot_geometry import (
     GeometryError,
+    bounding_capsule,
     link_geometries,
     srdf_disabled_pairs,
 )
-from redres.spatial.scenario import UrdfRobotSpec
+from redres.spatial.scenario import CapsuleSpec, UrdfRobotSpec
 from redres.spatial.urdf import load_urdf_model
 
 COLLISION_KEYS = (
@@ -71,7 +74,9 @@ def collision_settings(
     table: Table, robot: UrdfRobotSpec, obstacles: tuple[Obstacle, ...], min_distance: float
 ) -> dict[str, object]:
     """The collision fields of :class:`~redres.spatial.scenario.SpatialClearanceSpec`."""
-    geometry = table.string("geometry", ("capsules", "collision"), default="capsules")
+    geometry = table.string(
+        "geometry", ("capsules", "collision", "fitted_capsules"), default="capsules"
+    )
     mesh_as = table.string("mesh_as", ("convex_hull", "mesh"), default="convex_hull")
     self_collision = _flag(table, "self_collision")
     self_d0 = table.number("self_min_distance", 0.0, at_least=0.0)
@@ -91,10 +96,14 @@ def collision_settings(
         "broad_phase_margin": margin,
         "ignore_pairs": tuple(ignore),
     }
-    if geometry == "capsules":
+    if geometry != "collision":
         for key in ("self_collision", "mesh_as", "self_min_distance", "ignore_pairs"):
             if table.has(key):
                 raise table.error(key, 'applies to geometry = "collision" only')
+        if geometry == "fitted_capsules":
+            if table.has("link_radii"):
+                raise table.error("link_radii", 'not used with geometry = "fitted_capsules"')
+            settings["fitted"] = fitted_capsules(table, robot)
         return settings
     for key in ("link_radii", "control_points", "capsules"):
         if table.has(key):
@@ -105,6 +114,33 @@ def collision_settings(
         table, robot, obstacles, min_distance, self_collision, self_d0, tuple(ignore)
     )
     return settings
+
+
+def fitted_capsules(table: Table, robot: UrdfRobotSpec) -> tuple[CapsuleSpec, ...]:
+    """One capsule per ``<collision>`` element, fitted around it in its chain frame
+    (:func:`~redres.spatial.robot_geometry.bounding_capsule`: it holds the element, so the
+    capsule clearance is conservative)."""
+    model = load_urdf_model(robot.urdf_path)
+    try:
+        elements = link_geometries(
+            model, robot.urdf_path, tuple(Path(d) for d in robot.package_dirs)
+        )
+    except GeometryError as error:
+        raise table.error("geometry", str(error), "fitted_capsules") from None
+    chain_links = chain_link_names(model, robot.base_link, robot.tip_link)
+    frames = link_frames(model, chain_links)
+    capsules = []
+    for element in elements:
+        if element.link not in frames:
+            continue  # behind a joint outside the chain
+        k = frames[element.link]
+        base = robot.base_link
+        to_frame = np.linalg.inv(np.asarray(model.get_transform(chain_links[k], base)))
+        link = to_frame @ np.asarray(model.get_transform(element.link, base))
+        points = element.local_points() @ link[:3, :3].T + link[:3, 3]
+        a, b, radius = bounding_capsule(points)
+        capsules.append(CapsuleSpec(k, (a[0], a[1], a[2]), (b[0], b[1], b[2]), radius))
+    return tuple(capsules)
 
 
 def _pair_set(

@@ -34,9 +34,9 @@ from redres.errors import MissingExtraError
 from redres.robots.base import FloatArray
 from redres.spatial.chain import SerialChain
 from redres.spatial.collision_pairs import PairSet
-from redres.spatial.distances import point_segment_distance, segment_segment_distance
+from redres.spatial.distances import segment_segment_distance
 from redres.spatial.meshes import bvh_model, convex_hull, import_coal, tighten
-from redres.spatial.robot_geometry import GeometryError, LinkGeometry
+from redres.spatial.robot_geometry import GeometryError, LinkGeometry, bounding_capsule
 from redres.spatial.shapes.base import SpatialShape
 
 
@@ -60,25 +60,6 @@ def element_geometry(element: LinkGeometry, exact: bool) -> Any:
     if element.kind == "cylinder":
         return coal.Cylinder(element.size[0], element.size[1])
     return coal.Sphere(element.size[0])
-
-
-def bounding_capsule(points: FloatArray) -> tuple[FloatArray, FloatArray, float]:
-    r"""A capsule ``(a, b, radius)`` holding the points: axis along their principal direction u
-    through their centroid c, ends where the farthest points along u still fit in the radius,
-    then the radius :math:`\max_p d(p, [a, b])` so that every point is inside."""
-    center = points.mean(axis=0)
-    spread = points - center
-    u = np.linalg.svd(spread, full_matrices=False)[2][0] if len(points) > 1 else np.eye(3)[0]
-    t = spread @ u
-    rho = np.linalg.norm(spread - t[:, None] * u, axis=1)
-    radius = float(rho.max())
-    slack = np.sqrt(np.maximum(radius**2 - rho**2, 0.0))
-    lo, hi = float(np.min(t + slack)), float(np.max(t - slack))
-    if lo > hi:
-        lo = hi = 0.5 * (lo + hi)
-    a, b = center + lo * u, center + hi * u
-    radius = float(np.max(point_segment_distance(points, a, b)))
-    return a, b, radius * (1.0 + 1e-9) + 1e-12  # rounding must not cut a point off
 
 
 class CollisionModel:

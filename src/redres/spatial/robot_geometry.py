@@ -23,6 +23,7 @@ import numpy as np
 
 from redres.errors import RedresError
 from redres.robots.base import FloatArray
+from redres.spatial.distances import point_segment_distance
 from redres.spatial.meshes import MeshError, load_mesh
 
 
@@ -66,6 +67,25 @@ class LinkGeometry:
             signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
             local = signs * half
         return np.asarray(local @ self.origin[:3, :3].T + self.origin[:3, 3])
+
+
+def bounding_capsule(points: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+    r"""A capsule ``(a, b, radius)`` holding the points: axis along their principal direction u
+    through their centroid c, ends where the farthest points along u still fit in the radius,
+    then the radius :math:`\max_p d(p, [a, b])` so that every point is inside."""
+    center = points.mean(axis=0)
+    spread = points - center
+    u = np.linalg.svd(spread, full_matrices=False)[2][0] if len(points) > 1 else np.eye(3)[0]
+    t = spread @ u
+    rho = np.linalg.norm(spread - t[:, None] * u, axis=1)
+    radius = float(rho.max())
+    slack = np.sqrt(np.maximum(radius**2 - rho**2, 0.0))
+    lo, hi = float(np.min(t + slack)), float(np.max(t - slack))
+    if lo > hi:
+        lo = hi = 0.5 * (lo + hi)
+    a, b = center + lo * u, center + hi * u
+    radius = float(np.max(point_segment_distance(points, a, b)))
+    return a, b, radius * (1.0 + 1e-9) + 1e-12  # rounding must not cut a point off
 
 
 def resolve_uri(uri: str, urdf_dir: Path, package_dirs: tuple[Path, ...]) -> Path | None:

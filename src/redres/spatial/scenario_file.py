@@ -314,10 +314,11 @@ def _clearance(
         s, e = sub.numbers("start", length=3), sub.numbers("end", length=3)
         radius = sub.number("radius", at_least=0.0)
         capsules.append(CapsuleSpec(link, (s[0], s[1], s[2]), (e[0], e[1], e[2]), radius))
+    fitted = collision.pop("fitted", ())
     return SpatialClearanceSpec(
         min_distance=min_distance,
         control_points=tuple(points),
         link_radii=tuple(radii),
-        capsules=tuple(capsules),
+        capsules=tuple(capsules) + fitted,  # type: ignore[operator]
         **collision,  # type: ignore[arg-type]
     )
