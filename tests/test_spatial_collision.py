@@ -194,6 +194,8 @@ def test_capsule_mode_jacobians_for_new_shapes(tmp_path: Path) -> None:
         '[[obstacles]]\nkind = "cylinder"\nname = "post"\ncenter = [0.3, -0.25, 0.4]\n'
         "radius = 0.04\nlength = 0.5\norientation = [0.96, 0.2, 0.0, 0.2]\n\n"
         '[[obstacles]]\nkind = "halfspace"\nname = "floor"\nnormal = [0, 0, 1]\noffset = 0.02\n\n'
+        f'[[obstacles]]\nkind = "mesh"\nname = "ring"\nfile = "{FIXTURE}"\n'
+        "position = [0.5, -0.3, 0.8]\n\n"
         "[clearance]",
     )
     scenario = parse_scenario(text, source="<panda cylinder>")
@@ -208,6 +210,17 @@ def test_capsule_mode_jacobians_for_new_shapes(tmp_path: Path) -> None:
         np.testing.assert_allclose(jac[:, j], fd, atol=1e-5)
     labels = problem.clearance_labels()
     assert len(labels) == values.size and "'post'" in labels[1]
+    # Solved on the capsule path, verified on coal's (the verifier's route for these shapes).
+    import dataclasses
+
+    from redres import resolve
+    from redres.spatial.verify import verify_spatial_trajectory
+
+    short = dataclasses.replace(problem, targets=scenario.targets[:12])
+    result = resolve(short, method="gradient_projection")
+    assert result.status == "success", result.message
+    check = verify_spatial_trajectory(scenario, result.trajectory, expect_complete=False)
+    assert check.ok and check.poses_checked == 12, check.failures
 
 
 def test_pairs_skip_adjacent_srdf_and_ignored() -> None:
