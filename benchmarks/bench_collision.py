@@ -31,6 +31,7 @@ from importlib import resources  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from redres import resolve  # noqa: E402
 from redres.scenario_file import parse_scenario  # noqa: E402
 from redres.spatial.problem import SpatialProblem, build_spatial_problem  # noqa: E402
 
@@ -78,26 +79,43 @@ def main() -> None:
     args = parser.parse_args()
     print(machine())
     rng = np.random.default_rng(0)
-    for mesh_as in ("convex_hull", "mesh"):
-        for margin, label in ((None, "broad phase"), (100.0, "every pair exact")):
-            p = problem(mesh_as, margin)
-            q0 = np.asarray(p.initial_joints)
-            qs = q0 + rng.uniform(-0.5, 0.5, (args.repeats, q0.size))
-            batch = q0 + rng.uniform(-0.5, 0.5, (args.batch, q0.size))
-            collision = p.collision
-            assert collision is not None
-            pairs = collision.n_pairs
-            repeats = args.repeats if mesh_as == "convex_hull" else max(args.repeats // 10, 20)
-            one = median_us(p.clearances, qs[:repeats])
-            jac = median_us(p.clearance_jacobian, qs[repeats // 2 : repeats])
-            batches = [batch + 1e-9 * k for k in range(5 if mesh_as == "convex_hull" else 1)]
-            many = median_us(p.clearances, batches) / 1e3
-            print(
-                f"{mesh_as:11s} {label:17s} {pairs} pairs: one configuration {one:7.1f} us, "
-                f"with Jacobian {jac:7.1f} us, batch of {args.batch} {many:8.2f} ms"
-            )
-        floor = median_us(collision.all_distances, qs[:repeats])
-        print(f"{mesh_as:11s} pinocchio computeDistances, all {pairs} pairs: {floor:7.1f} us")
+    # Configurations near the path (slsqp's trajectory, +-0.05 rad), as a solver asks for
+    # them, and wide ones (+-0.5 rad around the start: many collide, which costs coal EPA).
+    path = resolve(problem("convex_hull", None), method="slsqp").trajectory
+    for spread, where in ((0.05, "near the path"), (0.5, "wide, +-0.5 rad")):
+        print(f"-- configurations {where}")
+        sets = _configurations(rng, path, spread, args.repeats, args.batch)
+        for mesh_as in ("convex_hull", "mesh"):
+            _rows(mesh_as, sets, args.repeats, args.batch)
+
+
+def _configurations(
+    rng: np.random.Generator, path: np.ndarray, spread: float, repeats: int, batch: int
+) -> tuple[np.ndarray, np.ndarray]:
+    def draw(count: int) -> np.ndarray:
+        rows = path[rng.integers(0, path.shape[0], count)]
+        return rows + rng.uniform(-spread, spread, rows.shape)
+
+    return draw(repeats), draw(batch)
+
+
+def _rows(mesh_as: str, sets: tuple[np.ndarray, np.ndarray], repeats: int, size: int) -> None:
+    qs, batch = sets
+    count = repeats if mesh_as == "convex_hull" else max(repeats // 10, 20)
+    for margin, label in ((None, "broad phase"), (100.0, "every pair exact")):
+        p = problem(mesh_as, margin)
+        collision = p.collision
+        assert collision is not None
+        one = median_us(p.clearances, qs[:count])
+        jac = median_us(p.clearance_jacobian, qs[count // 2 : count])
+        batches = [batch + 1e-9 * k for k in range(5 if mesh_as == "convex_hull" else 1)]
+        many = median_us(p.clearances, batches) / 1e3
+        print(
+            f"{mesh_as:11s} {label:17s} {collision.n_pairs} pairs: one configuration "
+            f"{one:7.1f} us, with Jacobian {jac:7.1f} us, batch of {size} {many:8.2f} ms"
+        )
+    floor = median_us(collision.all_distances, qs[:count])
+    print(f"{mesh_as:11s} pinocchio computeDistances, all pairs, no read-back: {floor:7.1f} us")
 
 
 if __name__ == "__main__":
