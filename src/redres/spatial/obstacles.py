@@ -1,11 +1,11 @@
 """3-D obstacles and the clearance of robot capsules from them.
 
 Each obstacle shape is its own module under :mod:`redres.spatial.shapes` (registry
-:data:`~redres.spatial.shapes.SHAPES`); the names are re-exported here for callers that import
-them from this module. The robot's links are modelled as capsules (a segment and a radius); a
-control point is a capsule of zero length and radius. :func:`capsule_clearances` returns the
-signed distance of every robot capsule from every obstacle, in the obstacles' order, asking
-each shape for its own distance.
+:data:`~redres.spatial.shapes.SHAPES`); sphere, capsule and box are re-exported here for
+callers that import them from this module. The robot's links are modelled as capsules (a
+segment and a radius); a control point is a capsule of zero length and radius.
+:func:`capsule_clearances` returns the signed distance of every robot capsule from every
+obstacle, in the obstacles' order, asking each shape for its own distance.
 """
 
 from __future__ import annotations
@@ -13,15 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from redres.robots.base import FloatArray
-from redres.spatial.shapes import (
-    BoxObstacle,
-    CapsuleObstacle,
-    CylinderObstacle,
-    HalfspaceObstacle,
-    MeshObstacle,
-    SpatialShape,
-    SphereObstacle,
-)
+from redres.spatial.shapes import BoxObstacle, CapsuleObstacle, SpatialShape, SphereObstacle
 
 Obstacle = SpatialShape
 """Any spatial obstacle shape (:class:`~redres.spatial.shapes.base.SpatialShape`)."""
@@ -47,9 +39,6 @@ def capsule_clearances(
 __all__ = [
     "BoxObstacle",
     "CapsuleObstacle",
-    "CylinderObstacle",
-    "HalfspaceObstacle",
-    "MeshObstacle",
     "Obstacle",
     "SphereObstacle",
     "capsule_clearances",
