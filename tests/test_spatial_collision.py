@@ -22,7 +22,7 @@ from redres.spatial.shapes import (  # noqa: E402
     HalfspaceObstacle,
     MeshObstacle,
 )
-from redres.spatial.shapes.capsule import z_to  # noqa: E402
+from redres.spatial.shapes.base import z_to  # noqa: E402
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "src" / "redres" / "scenarios"
 FIXTURE = SCENARIOS / "meshes" / "fixture.stl"

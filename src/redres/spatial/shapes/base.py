@@ -71,6 +71,17 @@ class SpatialShape(Protocol):
         ...
 
 
+def z_to(direction: FloatArray) -> FloatArray:
+    """A rotation ``(3, 3)`` taking the z-axis to the unit vector along ``direction``."""
+    z = np.asarray(direction, dtype=float)
+    norm = float(np.linalg.norm(z))
+    z = np.array([0.0, 0.0, 1.0]) if norm < 1e-300 else z / norm
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
 def unit_away(x: FloatArray, nearest: FloatArray) -> FloatArray:
     """Unit vectors ``(k, 3)`` from ``nearest`` to ``x`` (zero where they coincide)."""
     direction = x - nearest

@@ -23,7 +23,7 @@ from redres.schema import Table
 from redres.spatial.distances import capsule_sphere_distance
 from redres.spatial.meshes import MeshError, bvh_model, convex_hull, load_mesh, signed_distance
 from redres.spatial.rotations import quaternion_to_matrix
-from redres.spatial.shapes.base import pose_matrix, read_name, read_point, read_quaternion
+from redres.spatial.shapes.base import pose_matrix, read_name, read_point, read_quaternion, z_to
 
 
 def mesh_path(table: Table, folder: Path) -> tuple[str, Path]:
@@ -109,7 +109,6 @@ class MeshObstacle:
         self, a: FloatArray, b: FloatArray, radius: float
     ) -> tuple[float, FloatArray, FloatArray]:
         from redres.spatial.meshes import import_coal
-        from redres.spatial.shapes.capsule import z_to
 
         coal = import_coal()
         capsule = coal.Capsule(float(radius), float(np.linalg.norm(b - a)))
