@@ -50,7 +50,8 @@ def load_mesh(
     if not os.path.isfile(name):
         raise MeshError(f"{name}: no such mesh file")
     try:
-        loaded = trimesh.load(name, force="mesh", process=False)
+        # process=True merges the per-triangle duplicates of STL vertices (same geometry).
+        loaded = trimesh.load(name, force="mesh", process=True)
     except Exception as error:  # trimesh raises ValueError, KeyError, struct errors alike
         raise MeshError(f"{name}: not a readable mesh ({type(error).__name__}: {error})") from None
     vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float)
