@@ -147,18 +147,21 @@ def test_exact_mesh_clearances_match_coal_on_random_configurations() -> None:
         np.testing.assert_allclose(ours[separated], reference[separated], atol=1e-6)
 
 
-def test_hull_clearances_are_conservative_and_broad_phase_keeps_exact_values() -> None:
+def test_hull_clearances_are_conservative_and_capped_the_same_way_everywhere() -> None:
+    """Values are min(d, d0 + margin): exact below the cap whatever the broad phase (capsules
+    for a batch, coal's margin test for one configuration, none with a huge margin)."""
     scenario, problem = _cell_problem()
     _, wide = _cell_problem(margin=100.0)
     rng = np.random.default_rng(5)
     qs = _random_configurations(problem, rng, 16)
     batched = problem.clearances(qs)
+    single = np.array([problem.clearances(q) for q in qs])
     everything = wide.clearances(qs)
-    floors = problem.clearance_floors + problem.collision.margin
-    near = everything < floors
-    np.testing.assert_array_equal(batched[near], everything[near])
-    assert np.all(batched <= everything + 1e-12)  # the broad phase values are lower bounds
-    assert np.all(batched[~near] >= floors[None].repeat(len(qs), 0)[~near])
+    caps = problem.collision.caps
+    np.testing.assert_allclose(single, batched, atol=1e-9)
+    np.testing.assert_allclose(batched, np.minimum(everything, caps), atol=1e-9)
+    near = everything < caps
+    assert 0 < near.sum() < near.size  # both kinds of pair occur
     for q, row in zip(qs[:4], everything[:4], strict=True):
         reference = _exact_reference(scenario, problem, q)
         assert np.all(row <= reference + 1e-7)  # hulls hold their meshes
@@ -178,10 +181,11 @@ def test_clearance_jacobian_matches_finite_differences() -> None:
             step = np.zeros(q.size)
             step[j] = h
             fd[:, j] = (problem.clearances(q + step) - problem.clearances(q - step)) / (2 * h)
-        # Pairs the broad phase leaves out have zero rows (inactive by the margin).
-        active = (values < problem.clearance_floors + problem.collision.margin) | np.any(
-            jac != 0.0, axis=1
-        )
+        # Capped pairs have zero rows (inactive by the margin); near the cap the finite
+        # difference straddles the kink of min(d, cap), so those are left out.
+        caps = problem.collision.caps
+        active = values < caps - 1e-4
+        assert np.all(jac[values >= caps] == 0.0)
         np.testing.assert_allclose(jac[active], fd[active], atol=1e-5)
         checked += int(active.sum())
     assert checked >= 30

@@ -5,23 +5,28 @@ The solver side of ``[clearance] geometry = "collision"``. A pinocchio ``Geometr
 the obstacles on the universe; meshes are convex hulls (``mesh_as = "convex_hull"``, coal's
 qhull: :math:`d_{hull} \le d_{mesh}`, conservative) or exact BVH models (``mesh_as = "mesh"``).
 
-For a configuration q every pair p of :class:`~redres.spatial.collision_pairs.PairSet` gets a
-clearance :math:`d_p(q)` [m]:
+For a configuration q every pair p of :class:`~redres.spatial.collision_pairs.PairSet` gets the
+clearance :math:`c_p(q) = \min(d_p(q), d_{0,p} + m)` [m]: coal's signed distance, capped a
+margin m (``broad_phase_margin``) above the pair's d0. A pair that far away cannot bind, and
+the cap makes the value independent of how it was found (continuous, the same for one
+configuration or a batch):
 
-* **broad phase**: a capsule fixed on each element's chain frame holds the element (batched
-  over configurations with the chain's forward kinematics); its distance to the obstacle
-  (the shape's ``broad_phase_distance``) or to the other element's capsule is a lower bound
-  :math:`\ell_p \le d_p`; a pair with
-  :math:`\ell_p \ge d_{0,p} + m` (m the ``broad_phase_margin``) cannot bind and keeps
-  :math:`d_p := \ell_p` (a conservative value, > d0 + m);
+* **broad phase**: for a batch, a capsule fixed on each element's chain frame holds the
+  element (forward kinematics batched with the chain's numpy code); its distance to the
+  obstacle (the shape's ``broad_phase_distance``) or to the other element's capsule is a lower
+  bound :math:`\ell_p \le d_p`, and pairs with :math:`\ell_p \ge d_{0,p} + m` are capped
+  without a distance query. For one configuration, coal's collision test with a security
+  margin of :math:`d_{0,p} + m` (every pair in pinocchio's C++ loop: bounding volumes, then
+  GJK stopped as soon as it proves the gap) picks the pairs instead: cheaper than numpy on a
+  single configuration;
 * **narrow phase**: the other pairs get coal's signed distance with witness points
   :math:`p_1` (on the robot element) and :math:`p_2`, normal :math:`\hat n` from 1 to 2.
 
 Gradients (envelope theorem, the witness points held on their bodies):
 :math:`\partial d / \partial q = -\hat n^\top J(p_1)` for an obstacle pair and
 :math:`\hat n^\top (J(p_2) - J(p_1))` for a link pair, with the point Jacobians of the chain
-(:meth:`~redres.spatial.chain.SerialChain.point_jacobian_from_frames`). Pairs the broad phase
-rules out get a zero row: they are inactive by a margin.
+(:meth:`~redres.spatial.chain.SerialChain.point_jacobian_from_frames`). Capped pairs get a
+zero row: they are inactive by the margin.
 """
 
 from __future__ import annotations
@@ -129,6 +134,12 @@ class CollisionModel:
         self._gdata = pin.GeometryData(geom)
         for request in self._gdata.distanceRequests:
             tighten(request)
+        self.floors = np.array([p.min_distance for p in pair_set.pairs], dtype=float)
+        self.caps = self.floors + self.margin
+        for request, cap in zip(self._gdata.collisionRequests, self.caps, strict=True):
+            request.security_margin = float(cap)  # "in collision" = closer than d0 + m
+            request.num_max_contacts = 1
+        self._results = list(self._gdata.collisionResults)
         self._frames = np.array(pair_set.frames, dtype=int)
         self._local_a = np.array(ends_a).reshape(-1, 3)
         self._local_b = np.array(ends_b).reshape(-1, 3)
@@ -139,7 +150,6 @@ class CollisionModel:
         self._with_obstacle = np.array([p.with_obstacle for p in pair_set.pairs], dtype=bool)
         self._obstacle_pairs = np.flatnonzero(self._with_obstacle)
         self._self_pairs = np.flatnonzero(~self._with_obstacle)
-        self.floors = np.array([p.min_distance for p in pair_set.pairs], dtype=float)
         self.labels = tuple(p.label for p in pair_set.pairs)
         self._exact_meshes = exact_meshes
 
@@ -190,44 +200,67 @@ class CollisionModel:
             bound[:, self._self_pairs] = gap - self._radii[i] - self._radii[j]
         return bound
 
-    def _narrow(self, q: FloatArray, pairs: np.ndarray) -> list[Any]:
+    def _narrow(self, q: FloatArray, pairs: np.ndarray, placed: bool = False) -> list[Any]:
+        """coal's signed distance of ``pairs`` at q (``placed``: the geometry is already there)."""
         pin = self._pin
-        pin.updateGeometryPlacements(
-            self._model, self._data, self._geom, self._gdata, self.pin_configuration(q)
-        )
+        if not placed:
+            pin.updateGeometryPlacements(
+                self._model, self._data, self._geom, self._gdata, self.pin_configuration(q)
+            )
         return [pin.computeDistance(self._geom, self._gdata, int(p)) for p in pairs]
 
+    def candidates_by_margin_test(self, q: FloatArray) -> np.ndarray:
+        """Pairs ``(k,)`` of one configuration that coal cannot prove farther than
+        :math:`d_{0,p} + m` apart (its collision test with that security margin, all pairs in
+        pinocchio's C++ loop): the broad phase of a single configuration."""
+        self._pin.computeCollisions(
+            self._model, self._data, self._geom, self._gdata, self.pin_configuration(q), False
+        )
+        return np.array([r.isCollision() for r in self._results], dtype=bool)
+
     def clearances(self, q: FloatArray) -> FloatArray:
-        """Clearance ``(..., P)`` [m] of every pair (module docstring), pairs in order."""
+        r"""Clearance ``(..., P)`` [m] of every pair, :math:`\min(d_p, d_{0,p} + m)` (module
+        docstring), pairs in order."""
         q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            values = self.caps.copy()
+            pairs = np.flatnonzero(self.candidates_by_margin_test(q))
+            distance = [r.min_distance for r in self._narrow(q, pairs, placed=True)]
+            values[pairs] = np.minimum(distance, self.caps[pairs])
+            return values
         flat = q.reshape(-1, q.shape[-1])
-        rot, pos = self.chain.frames(q)
-        rot = rot.reshape((-1,) + rot.shape[-3:])
-        pos = pos.reshape((-1,) + pos.shape[-2:])
-        values = self.lower_bounds(rot, pos)
-        candidates = values < self.floors + self.margin
+        rot, pos = self.chain.frames(flat)
+        candidates = self.lower_bounds(rot, pos) < self.caps
+        values = np.tile(self.caps, (flat.shape[0], 1))
         for b in np.flatnonzero(candidates.any(axis=1)):
             pairs = np.flatnonzero(candidates[b])
-            results = self._narrow(flat[b], pairs)
-            values[b, pairs] = [r.min_distance for r in results]
+            distance = [r.min_distance for r in self._narrow(flat[b], pairs)]
+            values[b, pairs] = np.minimum(distance, self.caps[pairs])
         return values.reshape(q.shape[:-1] + (self.n_pairs,))
 
     def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Clearances ``(P,)`` [m] and their Jacobian ``(P, n)`` [m/rad] at one configuration."""
+        """Clearances ``(P,)`` [m] and their Jacobian ``(P, n)`` [m/rad] at one configuration
+        (zero rows where the clearance is capped)."""
         q = np.asarray(q, dtype=float)
         n = self.chain.n_joints
         rot, pos = self.chain.frames(q)
-        values = self.lower_bounds(rot[None], pos[None])[0]
+        values = self.caps.copy()
         rows = np.zeros((self.n_pairs, n))
-        pairs = np.flatnonzero(values < self.floors + self.margin)
+        pairs = np.flatnonzero(self.candidates_by_margin_test(q))
+        results = self._narrow(q, pairs, placed=True)
+        distance = np.array([r.min_distance for r in results])
+        near = distance < self.caps[pairs]
+        pairs, results, distance = (
+            pairs[near],
+            [r for r, k in zip(results, near, strict=True) if k],
+            distance[near],
+        )
+        values[pairs] = distance
         if pairs.size == 0:
             return values, rows
-        results = self._narrow(q, pairs)
         to_base = self._base_world
         p1 = np.array([r.getNearestPoint1() for r in results]) @ to_base[:3, :3].T + to_base[:3, 3]
         p2 = np.array([r.getNearestPoint2() for r in results]) @ to_base[:3, :3].T + to_base[:3, 3]
-        distance = np.array([r.min_distance for r in results])
-        values[pairs] = distance
         normals = self._normals(results, p1, p2, distance)
         first_frames = self._frames[self._first[pairs]]
         jac1 = self.chain.point_jacobian_from_frames(rot, pos, first_frames, p1)
