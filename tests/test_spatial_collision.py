@@ -162,6 +162,21 @@ def test_hull_clearances_are_conservative_and_capped_the_same_way_everywhere() -
     np.testing.assert_allclose(batched, np.minimum(everything, caps), atol=1e-9)
     near = everything < caps
     assert 0 < near.sum() < near.size  # both kinds of pair occur
+    # The other broad phase (bounding capsules, batched numpy) gives the same values.
+    from redres.spatial.collision_model import CollisionModel
+
+    capsules = CollisionModel(
+        scenario.robot.urdf_path,
+        problem.spatial_chain,
+        scenario.clearance.collision,
+        scenario.obstacles,
+        margin=problem.collision.margin,
+        broad_phase="capsules",
+    )
+    np.testing.assert_allclose(capsules.clearances(qs), batched, atol=1e-9)
+    np.testing.assert_allclose(capsules.clearances(qs[0]), batched[0], atol=1e-9)
+    values, jac = capsules.clearance_jacobian(qs[1])
+    np.testing.assert_allclose(jac, problem.clearance_jacobian(qs[1])[1], atol=1e-9)
     for q, row in zip(qs[:4], everything[:4], strict=True):
         reference = _exact_reference(scenario, problem, q)
         assert np.all(row <= reference + 1e-7)  # hulls hold their meshes

@@ -11,14 +11,14 @@ margin m (``broad_phase_margin``) above the pair's d0. A pair that far away cann
 the cap makes the value independent of how it was found (continuous, the same for one
 configuration or a batch):
 
-* **broad phase**: for a batch, a capsule fixed on each element's chain frame holds the
-  element (forward kinematics batched with the chain's numpy code); its distance to the
-  obstacle (the shape's ``broad_phase_distance``) or to the other element's capsule is a lower
-  bound :math:`\ell_p \le d_p`, and pairs with :math:`\ell_p \ge d_{0,p} + m` are capped
-  without a distance query. For one configuration, coal's collision test with a security
-  margin of :math:`d_{0,p} + m` (every pair in pinocchio's C++ loop: bounding volumes, then
-  GJK stopped as soon as it proves the gap) picks the pairs instead: cheaper than numpy on a
-  single configuration;
+* **broad phase**: with convex hulls, coal's collision test with a security margin of
+  :math:`d_{0,p} + m` (every pair in pinocchio's C++ loop: bounding volumes, then GJK stopped
+  as soon as it proves the gap) picks the pairs that may lie below their cap. With exact
+  meshes, where that test traverses BVH trees, a capsule fixed on each element's chain frame
+  holds the element (batched over configurations with the chain's numpy forward
+  kinematics); its distance to the obstacle (the shape's ``broad_phase_distance``) or to the
+  other element's capsule is a lower bound :math:`\ell_p \le d_p`, and pairs with
+  :math:`\ell_p \ge d_{0,p} + m` are capped without a distance query;
 * **narrow phase**: the other pairs get coal's signed distance with witness points
   :math:`p_1` (on the robot element) and :math:`p_2`, normal :math:`\hat n` from 1 to 2.
 
@@ -77,6 +77,8 @@ class CollisionModel:
         obstacles: the scene obstacles (base frame).
         exact_meshes: ``mesh_as = "mesh"``.
         margin: broad-phase margin m [m].
+        broad_phase: ``"margin_test"`` or ``"capsules"``; by default the first with hulls,
+            the second with exact meshes (module docstring).
     """
 
     def __init__(
@@ -88,6 +90,7 @@ class CollisionModel:
         *,
         exact_meshes: bool = False,
         margin: float = 0.05,
+        broad_phase: str | None = None,
     ) -> None:
         pin = import_pinocchio()
         self._pin = pin
@@ -140,6 +143,12 @@ class CollisionModel:
             request.security_margin = float(cap)  # "in collision" = closer than d0 + m
             request.num_max_contacts = 1
         self._results = list(self._gdata.collisionResults)
+        # Which broad phase: coal's margin test is cheap on convex shapes and dear on BVH
+        # meshes, where the numpy capsule bounds (batched) win (benchmarks/bench_collision.py).
+        choice = broad_phase or ("capsules" if exact_meshes else "margin_test")
+        if choice not in ("margin_test", "capsules"):
+            raise ValueError(f"broad_phase must be 'margin_test' or 'capsules', not {choice!r}")
+        self._margin_test = choice == "margin_test"
         self._frames = np.array(pair_set.frames, dtype=int)
         self._local_a = np.array(ends_a).reshape(-1, 3)
         self._local_b = np.array(ends_b).reshape(-1, 3)
@@ -222,21 +231,29 @@ class CollisionModel:
         r"""Clearance ``(..., P)`` [m] of every pair, :math:`\min(d_p, d_{0,p} + m)` (module
         docstring), pairs in order."""
         q = np.asarray(q, dtype=float)
-        if q.ndim == 1:
-            values = self.caps.copy()
-            pairs = np.flatnonzero(self.candidates_by_margin_test(q))
-            distance = [r.min_distance for r in self._narrow(q, pairs, placed=True)]
-            values[pairs] = np.minimum(distance, self.caps[pairs])
-            return values
         flat = q.reshape(-1, q.shape[-1])
+        values = np.tile(self.caps, (flat.shape[0], 1))
+        if self._margin_test:
+            for b, qb in enumerate(flat):
+                pairs = np.flatnonzero(self.candidates_by_margin_test(qb))
+                distance = [r.min_distance for r in self._narrow(qb, pairs, placed=True)]
+                values[b, pairs] = np.minimum(distance, self.caps[pairs])
+            return values.reshape(q.shape[:-1] + (self.n_pairs,))
         rot, pos = self.chain.frames(flat)
         candidates = self.lower_bounds(rot, pos) < self.caps
-        values = np.tile(self.caps, (flat.shape[0], 1))
-        for b in np.flatnonzero(candidates.any(axis=1)):
-            pairs = np.flatnonzero(candidates[b])
-            distance = [r.min_distance for r in self._narrow(flat[b], pairs)]
-            values[b, pairs] = np.minimum(distance, self.caps[pairs])
+        for row in np.flatnonzero(candidates.any(axis=1)):
+            pairs = np.flatnonzero(candidates[row])
+            distance = [r.min_distance for r in self._narrow(flat[row], pairs)]
+            values[row, pairs] = np.minimum(distance, self.caps[pairs])
         return values.reshape(q.shape[:-1] + (self.n_pairs,))
+
+    def _candidates(self, q: FloatArray) -> tuple[np.ndarray, bool]:
+        """Pairs of one configuration that may lie below their cap, and whether the geometry
+        has been placed at q on the way."""
+        if self._margin_test:
+            return np.flatnonzero(self.candidates_by_margin_test(q)), True
+        rot, pos = self.chain.frames(q)
+        return np.flatnonzero(self.lower_bounds(rot[None], pos[None])[0] < self.caps), False
 
     def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Clearances ``(P,)`` [m] and their Jacobian ``(P, n)`` [m/rad] at one configuration
@@ -246,8 +263,8 @@ class CollisionModel:
         rot, pos = self.chain.frames(q)
         values = self.caps.copy()
         rows = np.zeros((self.n_pairs, n))
-        pairs = np.flatnonzero(self.candidates_by_margin_test(q))
-        results = self._narrow(q, pairs, placed=True)
+        pairs, placed = self._candidates(q)
+        results = self._narrow(q, pairs, placed=placed)
         distance = np.array([r.min_distance for r in results])
         near = distance < self.caps[pairs]
         pairs, results, distance = (
