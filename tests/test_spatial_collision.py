@@ -227,7 +227,7 @@ def test_capsule_mode_jacobians_for_new_shapes(tmp_path: Path) -> None:
         step[j] = h
         fd = (problem.clearances(q + step) - problem.clearances(q - step)) / (2 * h)
         np.testing.assert_allclose(jac[:, j], fd, atol=1e-5)
-    labels = problem.clearance_labels()
+    labels = problem.clearance_pair_names()
     assert len(labels) == values.size and "'post'" in labels[1]
     # Solved on the capsule path, verified on coal's (the verifier's route for these shapes).
     import dataclasses
@@ -279,7 +279,7 @@ def test_ur5_cell_every_method_meets_every_pose_and_verifies(method: str) -> Non
     check = verify_spatial_trajectory(scenario, result.trajectory, expect_complete=False)
     assert check.ok, check.failures
     assert check.poses_checked == 8
-    assert all(step.binding for step in result.steps)
+    assert all(step.clearance_pair for step in result.steps)
 
 
 def test_verifier_names_the_pair_of_a_collision() -> None:
@@ -425,7 +425,7 @@ def test_fitted_capsules_hold_the_meshes_and_run_on_the_capsule_path() -> None:
     for q in _random_configurations(problem, rng, 4):
         capsules = problem.clearances(q).reshape(8, -1)  # capsule-major, 4 obstacles
         meshes = _exact_reference(exact_scenario, exact_problem, q)
-        labels = exact_problem.clearance_labels()
+        labels = exact_problem.clearance_pair_names()
         for p, label in enumerate(labels):
             pair = exact_scenario.clearance.collision.pairs[p]
             if pair.with_obstacle and exact_scenario.obstacles[pair.second].name in (

@@ -39,8 +39,9 @@ class StepRecord:
         iterations: solver iterations spent on this pose.
         wall_time_s: wall time spent on this pose [s].
         message: why the pose was or was not met.
-        binding: the clearance pair nearest to its d0 (``"forearm_link and 'fixture'"``), for
-            problems that name their clearance rows; empty otherwise.
+        clearance_pair: the pair of ``min_clearance_m`` (planar: ``control point 2 (link 3 at
+            0.5) and obstacles[0]``); empty without obstacles or when the problem does not
+            name its pairs.
     """
 
     pose: int
@@ -53,7 +54,7 @@ class StepRecord:
     iterations: int
     wall_time_s: float
     message: str = ""
-    binding: str = ""
+    clearance_pair: str = ""
 
 
 @dataclass(frozen=True)

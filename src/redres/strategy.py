@@ -119,10 +119,12 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     q = np.asarray(outcome.q, dtype=float)
     errors, clearance, met = step.check(q)
     min_clearance = float(np.min(clearance)) if clearance.size else float("inf")
-    binding = binding_pair(step.problem, clearance)
+    binding = getattr(step.problem, "binding_pair", None)  # problems that name their pairs
+    pair = binding(clearance) if binding is not None else ""
     message = outcome.message
     if not met:
-        message = why_unmet(step, q, errors, min_clearance) + (f" ({message})" if message else "")
+        reason = why_unmet(step, q, errors, min_clearance, pair)
+        message = reason + (f" ({message})" if message else "")
     return StepRecord(
         pose=step.index,
         met=met,
@@ -134,25 +136,8 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
         iterations=outcome.iterations,
         wall_time_s=wall_time_s,
         message=message,
-        binding=binding[1] if binding else "",
+        clearance_pair=pair,
     )
-
-
-ACTIVE_CLEARANCE_M = 1e-4
-"""A clearance within this of its d0 [m] is named as what holds an unmet pose back."""
-
-
-def binding_pair(problem: object, clearance: FloatArray) -> tuple[int, str] | None:
-    """Row and name of the clearance nearest to (or deepest past) its d0, for problems that
-    name their rows (``clearance_labels()``, with ``clearance_floors``); ``None`` otherwise."""
-    labels = getattr(problem, "clearance_labels", None)
-    if labels is None or not clearance.size:
-        return None
-    names = labels()
-    if len(names) != clearance.size:
-        return None
-    k = int(np.argmin(clearance - getattr(problem, "clearance_floors", 0.0)))
-    return k, names[k]
 
 
 def describe_target(target: FloatArray) -> str:
@@ -182,8 +167,15 @@ def _bounds_reason(step: StepProblem, q: FloatArray) -> str:
     return "outside the per-step box"
 
 
-def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearance: float) -> str:
-    """Plain-language reason a configuration misses its pose (``errors`` from ``task_errors``)."""
+ACTIVE_CLEARANCE_M = 1e-4
+"""A clearance within this of its d0 [m] is named as what holds an unmet pose back."""
+
+
+def why_unmet(
+    step: StepProblem, q: FloatArray, errors: FloatArray, min_clearance: float, pair: str = ""
+) -> str:
+    """Plain-language reason a configuration misses its pose (``errors`` from ``task_errors``;
+    ``pair``: the binding clearance pair, named in the reason)."""
     problem = step.problem
     position_tolerance, orientation_tolerance = problem.task_tolerances
     target = describe_target(step.target)
@@ -201,19 +193,21 @@ def why_unmet(step: StepProblem, q: FloatArray, errors: FloatArray, min_clearanc
             f"best orientation error {np.degrees(errors[1]):.4g} deg > tolerance "
             f"{np.degrees(orientation_tolerance):g} deg"
         )
-    floors = getattr(problem, "clearance_floors", problem.min_distance)
-    clearance = problem.clearances(q)
-    binding = binding_pair(problem, clearance)
-    if binding is not None:
-        k, name = binding
-        floor = float(np.broadcast_to(floors, clearance.shape)[k])
-        if clearance[k] < floor:
-            reasons.append(f"best clearance {clearance[k]:.4g} m < d0 {floor:g} m between {name}")
-        elif clearance[k] < floor + ACTIVE_CLEARANCE_M and reasons:
-            # The pose is missed elsewhere while a pair sits on its d0: say which holds it.
-            reasons.append(f"held at clearance {clearance[k]:.4g} m (d0 {floor:g} m) by {name}")
+    between = f" between {pair}" if pair else ""
+    floors = getattr(problem, "clearance_floors", None)  # per-pair d0, where pairs differ
+    if floors is not None and pair:
+        clearance = problem.clearances(q)
+        k = int(np.argmin(clearance - floors))
+        d0, value = float(np.broadcast_to(floors, clearance.shape)[k]), float(clearance[k])
+        if value < d0:
+            reasons.append(f"best clearance {value:.4g} m < d0 {d0:g} m{between}")
+        elif value < d0 + ACTIVE_CLEARANCE_M and reasons:
+            # Missed elsewhere while a pair sits on its d0: say which one holds the pose back.
+            reasons.append(f"held at clearance {value:.4g} m (d0 {d0:g} m) by {pair}")
     elif min_clearance < problem.min_distance:
-        reasons.append(f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m")
+        reasons.append(
+            f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m{between}"
+        )
     if not step.in_bounds(q):
         reasons.append(_bounds_reason(step, q))
     return f"target {target} not met: " + ("; ".join(reasons) or "constraints violated")

@@ -52,17 +52,17 @@ def read_trajectory(path: str | os.PathLike[str]) -> np.ndarray:
 def steps_csv(steps: tuple[StepRecord, ...]) -> str:
     """CSV text of the per-pose records."""
     header = (
-        "pose,met,position_error_m,orientation_error_deg,min_clearance_m,step_l1_rad,"
-        "evaluations,iterations,wall_time_s,message,binding_pair"
+        "pose,met,position_error_m,orientation_error_deg,min_clearance_m,clearance_pair,"
+        "step_l1_rad,evaluations,iterations,wall_time_s,message"
     )
     lines = [header]
     for r in steps:
         clearance = "inf" if math.isinf(r.min_clearance_m) else repr(r.min_clearance_m)
         message = r.message.replace('"', "'")
-        binding = r.binding.replace('"', "'")
         lines.append(
             f"{r.pose},{int(r.met)},{r.position_error_m!r},"
-            f"{math.degrees(r.orientation_error_rad)!r},{clearance},{r.step_l1!r},"
-            f'{r.evaluations},{r.iterations},{r.wall_time_s:.6f},"{message}","{binding}"'
+            f"{math.degrees(r.orientation_error_rad)!r},{clearance},"
+            f'"{r.clearance_pair}",{r.step_l1!r},'
+            f'{r.evaluations},{r.iterations},{r.wall_time_s:.6f},"{message}"'
         )
     return "\n".join(lines) + "\n"

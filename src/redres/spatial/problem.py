@@ -99,17 +99,26 @@ class SpatialProblem(Problem):
         """d0 [m] of each clearance row (a scalar when every row has the same)."""
         return self.min_distance if self.collision is None else self.collision.floors
 
-    def clearance_labels(self) -> tuple[str, ...]:
+    def clearance_pair_names(self) -> list[str]:
         """What each clearance row measures: ``"forearm_link and 'fixture'"``."""
         if self.collision is not None:
-            return self.collision.labels
+            return list(self.collision.labels)
         links = self._capsules()[0]
-        labels = []
+        names = []
         for k, link in enumerate(links):
             owner = "base" if link == 0 else f"link {link}"
             for obstacle in self.obstacles:
-                labels.append(f"capsule {k + 1} ({owner}) and {obstacle.name!r}")
-        return tuple(labels)
+                names.append(f"capsule {k + 1} ({owner}) and {obstacle.name!r}")
+        return names
+
+    def binding_pair(self, clearances: FloatArray) -> str:
+        """The name of the pair nearest to (or deepest past) its own d0 (rows may differ:
+        self-collision pairs have theirs); ``""`` without pairs."""
+        values = np.asarray(clearances, dtype=float).reshape(-1)
+        names = self.clearance_pair_names() if values.size else []
+        if len(names) != values.size or not names:
+            return ""
+        return names[int(np.argmin(values - self.clearance_floors))]
 
     def _capsules(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         empty = np.zeros((0, 3))
