@@ -436,3 +436,54 @@ def test_fitted_capsules_hold_the_meshes_and_run_on_the_capsule_path() -> None:
     result = resolve(problem, method="gradient_projection")
     assert result.status == "success", result.message
     assert verify_spatial_trajectory(scenario, result.trajectory).ok
+
+
+def test_a_base_placed_off_the_urdf_root(tmp_path: Path) -> None:
+    """world -> base_link moved and turned: the solver's pinocchio placements (world frame),
+    both broad phases and the Jacobian still agree with the independent reference (base
+    frame)."""
+    from redres.spatial.collision_model import CollisionModel
+
+    text = (SCENARIOS / "robots" / "ur5" / "ur5_robot.urdf").read_text()
+    joint = text[text.index('<joint name="world_joint"') :]
+    joint = joint[: joint.index("</joint>")]
+    moved = joint.replace('<origin rpy="0.0 0.0 0.0" xyz="0.0 0.0 0.0"/>', "")
+    moved = moved.replace(
+        '<child link="base_link"/>',
+        '<child link="base_link"/>\n    <origin rpy="0.1 -0.2 0.7" xyz="0.3 -0.2 0.5"/>',
+    )
+    assert moved != joint
+    (tmp_path / "ur5.urdf").write_text(text.replace(joint, moved))
+    meshes = tmp_path / "meshes" / "ur5" / "collision"
+    meshes.mkdir(parents=True)
+    for stl in (SCENARIOS / "robots" / "ur5" / "meshes" / "ur5" / "collision").iterdir():
+        (meshes / stl.name).write_bytes(stl.read_bytes())
+    path = _cell_file(
+        tmp_path,
+        ('package = "redres:scenarios/robots/ur5/ur5_robot.urdf"', 'file = "ur5.urdf"'),
+        ('mesh_as = "convex_hull"', 'mesh_as = "mesh"'),
+    )
+    scenario = load_scenario(path)
+    problem = build_spatial_problem(scenario)
+    rng = np.random.default_rng(9)
+    qs = _random_configurations(problem, rng, 3)
+    rot, pos = problem.spatial_chain.frames(qs)
+    bounds = problem.collision.lower_bounds(rot, pos)
+    for q, bound in zip(qs, bounds, strict=True):
+        exact = _exact_reference(scenario, problem, q)
+        assert np.all(bound <= exact + 1e-9)  # the capsules hold the elements, in base frame
+        reference = np.minimum(exact, problem.collision.caps)
+        separated = reference > 1e-6
+        np.testing.assert_allclose(
+            problem.clearances(q)[separated], reference[separated], atol=1e-6
+        )
+    other = CollisionModel(
+        scenario.robot.urdf_path,
+        problem.spatial_chain,
+        scenario.clearance.collision,
+        scenario.obstacles,
+        exact_meshes=True,
+        margin=problem.collision.margin,
+        broad_phase="margin_test",
+    )
+    np.testing.assert_allclose(other.clearances(qs), problem.clearances(qs), atol=1e-9)

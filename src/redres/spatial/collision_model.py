@@ -120,10 +120,15 @@ class CollisionModel:
             geom.addGeometryObject(
                 pin.GeometryObject(element.name, frame.parentJoint, frame_id, placement, geometry)
             )
-            # Bounding capsule in the joint frame (= the chain frame the element rides on).
+            # Bounding capsule in the chain frame the element rides on: the joint's frame, or
+            # for elements on the root (joint 0) the base frame, which may sit off the root.
             a, b, radius = bounding_capsule(element.local_points())
-            ends_a.append(frame.placement.act(a))
-            ends_b.append(frame.placement.act(b))
+            a, b = frame.placement.act(a), frame.placement.act(b)
+            if frame.parentJoint == 0:
+                a = self._base_world[:3, :3] @ a + self._base_world[:3, 3]
+                b = self._base_world[:3, :3] @ b + self._base_world[:3, 3]
+            ends_a.append(a)
+            ends_b.append(b)
             radii.append(radius)
         n_elements = len(pair_set.elements)
         for k, obstacle in enumerate(obstacles):
@@ -312,7 +317,3 @@ class CollisionModel:
                 self._model, self._data, self._geom, self._gdata, self.pin_configuration(q)
             )
         )
-
-    def binding(self, values: FloatArray) -> int:
-        """Index of the pair nearest to (or deepest past) its d0."""
-        return int(np.argmin(np.asarray(values) - self.floors))
