@@ -4,6 +4,7 @@ pairs (adjacent, SRDF, ignored), binding pairs, and the ur5-cell scenario end to
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -487,3 +488,12 @@ def test_a_base_placed_off_the_urdf_root(tmp_path: Path) -> None:
         broad_phase="margin_test",
     )
     np.testing.assert_allclose(other.clearances(qs), problem.clearances(qs), atol=1e-9)
+
+
+@pytest.mark.parametrize("module", ["pinocchio", "coal", "trimesh"])
+def test_a_missing_backend_names_the_collision_extra(module: str, monkeypatch) -> None:
+    from redres.errors import MissingExtraError
+
+    monkeypatch.setitem(sys.modules, module, None)  # import now raises ImportError
+    with pytest.raises(MissingExtraError, match="collision"):
+        build_spatial_problem(load_scenario("ur5-cell"))
