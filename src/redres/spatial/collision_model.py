@@ -148,6 +148,7 @@ class CollisionModel:
             request.security_margin = float(cap)  # "in collision" = closer than d0 + m
             request.num_max_contacts = 1
         self._results = list(self._gdata.collisionResults)
+        self._cap_list = [float(c) for c in self.caps]
         # Which broad phase: coal's margin test is cheap on convex shapes and dear on BVH
         # meshes, where the numpy capsule bounds (batched) win (benchmarks/bench_collision.py).
         choice = broad_phase or ("capsules" if exact_meshes else "margin_test")
@@ -236,13 +237,13 @@ class CollisionModel:
         r"""Clearance ``(..., P)`` [m] of every pair, :math:`\min(d_p, d_{0,p} + m)` (module
         docstring), pairs in order."""
         q = np.asarray(q, dtype=float)
+        if q.ndim == 1 and self._margin_test:  # the solvers' case: no batch bookkeeping
+            return self._one(q)
         flat = q.reshape(-1, q.shape[-1])
         values = np.tile(self.caps, (flat.shape[0], 1))
         if self._margin_test:
             for b, qb in enumerate(flat):
-                pairs = np.flatnonzero(self.candidates_by_margin_test(qb))
-                distance = [r.min_distance for r in self._narrow(qb, pairs, placed=True)]
-                values[b, pairs] = np.minimum(distance, self.caps[pairs])
+                values[b] = self._one(qb)
             return values.reshape(q.shape[:-1] + (self.n_pairs,))
         rot, pos = self.chain.frames(flat)
         candidates = self.lower_bounds(rot, pos) < self.caps
@@ -251,6 +252,19 @@ class CollisionModel:
             distance = [r.min_distance for r in self._narrow(flat[row], pairs)]
             values[row, pairs] = np.minimum(distance, self.caps[pairs])
         return values.reshape(q.shape[:-1] + (self.n_pairs,))
+
+    def _one(self, q: FloatArray) -> FloatArray:
+        """:meth:`clearances` of one configuration with the margin test, in plain loops."""
+        pin, geom, gdata = self._pin, self._geom, self._gdata
+        pin.computeCollisions(
+            self._model, self._data, geom, gdata, self.pin_configuration(q), False
+        )
+        values = self.caps.copy()
+        caps = self._cap_list
+        for k, result in enumerate(self._results):
+            if result.isCollision():
+                values[k] = min(pin.computeDistance(geom, gdata, k).min_distance, caps[k])
+        return values
 
     def _candidates(self, q: FloatArray) -> tuple[np.ndarray, bool]:
         """Pairs of one configuration that may lie below their cap, and whether the geometry
