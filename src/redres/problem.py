@@ -153,14 +153,19 @@ class Problem(ABC):
         the kind does not name them."""
         return []
 
+    @property
+    def clearance_floors(self) -> FloatArray | float:
+        """d0 [m] of each clearance row (a scalar when every row has the same)."""
+        return self.min_distance
+
     def binding_pair(self, clearances: FloatArray) -> str:
-        """The name of the pair with the smallest of one configuration's ``clearances``, or
+        """The name of the pair nearest its own d0 in one configuration's ``clearances``, or
         ``""`` when the pairs are not named."""
         values = np.asarray(clearances, dtype=float).reshape(-1)
         names = self.clearance_pair_names() if values.size else []
         if len(names) != values.size or not names:
             return ""
-        return names[int(np.argmin(values))]
+        return names[int(np.argmin(values - self.clearance_floors))]
 
     def self_motion(self) -> Any | None:
         """The parametrisation of the arm's self-motion, where the kind provides one

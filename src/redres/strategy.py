@@ -196,11 +196,15 @@ def _bounds_reason(step: StepProblem, q: FloatArray) -> str:
     return "outside the per-step box"
 
 
+ACTIVE_CLEARANCE_M = 1e-4
+"""A clearance within this of its d0 [m] is named as what holds an unmet pose back."""
+
+
 def why_unmet(
     step: StepProblem, q: FloatArray, errors: FloatArray, min_clearance: float, pair: str = ""
 ) -> str:
     """Plain-language reason a configuration misses its pose (``errors`` from ``task_errors``;
-    ``pair``: what ``min_clearance`` is measured between, named in the reason)."""
+    ``pair``: the binding clearance pair, named in the reason)."""
     problem = step.problem
     position_tolerance, orientation_tolerance = problem.task_tolerances
     target = describe_target(step.target)
@@ -218,8 +222,18 @@ def why_unmet(
             f"best orientation error {np.degrees(errors[1]):.4g} deg > tolerance "
             f"{np.degrees(orientation_tolerance):g} deg"
         )
-    if min_clearance < problem.min_distance:
-        between = f" between {pair}" if pair else ""
+    between = f" between {pair}" if pair else ""
+    if pair:  # named pairs, each against its own d0 (problem.clearance_floors)
+        clearance = problem.clearances(q)
+        floors = problem.clearance_floors
+        k = int(np.argmin(clearance - floors))
+        d0, value = float(np.broadcast_to(floors, clearance.shape)[k]), float(clearance[k])
+        if value < d0:
+            reasons.append(f"best clearance {value:.4g} m < d0 {d0:g} m{between}")
+        elif value < d0 + ACTIVE_CLEARANCE_M and reasons:
+            # Missed elsewhere while a pair sits on its d0: say which one holds the pose back.
+            reasons.append(f"held at clearance {value:.4g} m (d0 {d0:g} m) by {pair}")
+    elif min_clearance < problem.min_distance:
         reasons.append(
             f"best clearance {min_clearance:.4g} m < d0 {problem.min_distance:g} m{between}"
         )

@@ -1,0 +1,333 @@
+r"""Clearance from collision geometry: the URDF's own elements, scene obstacles, self-collision.
+
+The solver side of ``[clearance] geometry = "collision"``. A pinocchio ``GeometryModel`` (the
+``collision`` extra: pin, coal) holds the robot's ``<collision>`` elements on their joints and
+the obstacles on the universe; meshes are convex hulls (``mesh_as = "convex_hull"``, coal's
+qhull: :math:`d_{hull} \le d_{mesh}`, conservative) or exact BVH models (``mesh_as = "mesh"``).
+
+For a configuration q every pair p of :class:`~redres.spatial.collision_pairs.PairSet` gets the
+clearance :math:`c_p(q) = \min(d_p(q), d_{0,p} + m)` [m]: coal's signed distance, capped a
+margin m (``broad_phase_margin``) above the pair's d0. A pair that far away cannot bind, and
+the cap makes the value independent of how it was found (continuous, the same for one
+configuration or a batch):
+
+* **broad phase**: with convex hulls, coal's collision test with a security margin of
+  :math:`d_{0,p} + m` (every pair in pinocchio's C++ loop: bounding volumes, then GJK stopped
+  as soon as it proves the gap) picks the pairs that may lie below their cap. With exact
+  meshes, where that test traverses BVH trees, a capsule fixed on each element's chain frame
+  holds the element (batched over configurations with the chain's numpy forward
+  kinematics); its distance to the obstacle (the shape's ``broad_phase_distance``) or to the
+  other element's capsule is a lower bound :math:`\ell_p \le d_p`, and pairs with
+  :math:`\ell_p \ge d_{0,p} + m` are capped without a distance query;
+* **narrow phase**: the other pairs get coal's signed distance with witness points
+  :math:`p_1` (on the robot element) and :math:`p_2`, normal :math:`\hat n` from 1 to 2.
+
+Gradients (envelope theorem, the witness points held on their bodies):
+:math:`\partial d / \partial q = -\hat n^\top J(p_1)` for an obstacle pair and
+:math:`\hat n^\top (J(p_2) - J(p_1))` for a link pair, with the point Jacobians of the chain
+(:meth:`~redres.spatial.chain.SerialChain.point_jacobian_from_frames`). Capped pairs get a
+zero row: they are inactive by the margin.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from redres.errors import MissingExtraError
+from redres.robots.base import FloatArray
+from redres.spatial.chain import SerialChain
+from redres.spatial.collision_pairs import PairSet
+from redres.spatial.distances import segment_segment_distance
+from redres.spatial.meshes import bvh_model, convex_hull, import_coal, tighten
+from redres.spatial.robot_geometry import GeometryError, LinkGeometry, bounding_capsule
+from redres.spatial.shapes.base import SpatialShape
+
+
+def import_pinocchio() -> Any:
+    """The ``pinocchio`` module, or :class:`MissingExtraError` naming the ``collision`` extra."""
+    try:
+        import pinocchio
+    except ImportError:
+        raise MissingExtraError("pin", "collision", "collision geometry") from None
+    return pinocchio
+
+
+def element_geometry(element: LinkGeometry, exact: bool) -> Any:
+    """The coal geometry of a robot element (hull of a mesh unless ``exact``)."""
+    coal = import_coal()
+    if element.kind == "mesh":
+        builder = bvh_model if exact else convex_hull
+        return builder(element.vertices, element.faces)
+    if element.kind == "box":
+        return coal.Box(*element.size)
+    if element.kind == "cylinder":
+        return coal.Cylinder(element.size[0], element.size[1])
+    return coal.Sphere(element.size[0])
+
+
+class CollisionModel:
+    """Clearances and their Jacobian for one scenario's collision geometry (module docstring).
+
+    Args:
+        urdf_path: the URDF (pinocchio builds its kinematic model from it).
+        chain: the solver's chain (broad phase and Jacobians).
+        pair_set: elements, their chain frames and the pairs.
+        obstacles: the scene obstacles (base frame).
+        exact_meshes: ``mesh_as = "mesh"``.
+        margin: broad-phase margin m [m].
+        broad_phase: ``"margin_test"`` or ``"capsules"``; by default the first with hulls,
+            the second with exact meshes (module docstring).
+    """
+
+    def __init__(
+        self,
+        urdf_path: str,
+        chain: SerialChain,
+        pair_set: PairSet,
+        obstacles: tuple[SpatialShape, ...],
+        *,
+        exact_meshes: bool = False,
+        margin: float = 0.05,
+        broad_phase: str | None = None,
+    ) -> None:
+        pin = import_pinocchio()
+        self._pin = pin
+        self.chain = chain
+        self.pair_set = pair_set
+        self.margin = float(margin)
+        model = pin.buildModelFromUrdf(urdf_path)
+        data = model.createData()
+        base_id = model.getFrameId(chain.base_link)
+        if model.frames[base_id].parentJoint != 0:
+            raise GeometryError(
+                f"{urdf_path}: base link {chain.base_link!r} moves with a joint above it; "
+                "collision geometry needs a base fixed to the URDF's root"
+            )
+        pin.framesForwardKinematics(model, data, pin.neutral(model))
+        world_base = np.asarray(data.oMf[base_id].homogeneous)
+        self._base_world = np.linalg.inv(world_base)
+        self._q_index, self._q_cos = self._joint_slots(model, chain)
+        self._q0 = pin.neutral(model)
+        geom = pin.GeometryModel()
+        ends_a, ends_b, radii = [], [], []
+        for element in pair_set.elements:
+            frame_id = model.getFrameId(element.link, pin.BODY)
+            frame = model.frames[frame_id]
+            placement = frame.placement * pin.SE3(element.origin)
+            geometry = element_geometry(element, exact_meshes)
+            geom.addGeometryObject(
+                pin.GeometryObject(element.name, frame.parentJoint, frame_id, placement, geometry)
+            )
+            # Bounding capsule in the chain frame the element rides on: the joint's frame, or
+            # for elements on the root (joint 0) the base frame, which may sit off the root.
+            a, b, radius = bounding_capsule(element.local_points())
+            a, b = frame.placement.act(a), frame.placement.act(b)
+            if frame.parentJoint == 0:
+                a = self._base_world[:3, :3] @ a + self._base_world[:3, 3]
+                b = self._base_world[:3, :3] @ b + self._base_world[:3, 3]
+            ends_a.append(a)
+            ends_b.append(b)
+            radii.append(radius)
+        n_elements = len(pair_set.elements)
+        for k, obstacle in enumerate(obstacles):
+            geometry, pose = obstacle.coal_geometry(exact_meshes)
+            placement = pin.SE3(world_base @ pose)
+            geom.addGeometryObject(pin.GeometryObject(f"obstacle {k}", 0, 0, placement, geometry))
+        for pair in pair_set.pairs:
+            second = n_elements + pair.second if pair.with_obstacle else pair.second
+            geom.addCollisionPair(pin.CollisionPair(pair.first, second))
+        self._model, self._data, self._geom = model, data, geom
+        self._gdata = pin.GeometryData(geom)
+        for request in self._gdata.distanceRequests:
+            tighten(request)
+        self.floors = np.array([p.min_distance for p in pair_set.pairs], dtype=float)
+        self.caps = self.floors + self.margin
+        for request, cap in zip(self._gdata.collisionRequests, self.caps, strict=True):
+            request.security_margin = float(cap)  # "in collision" = closer than d0 + m
+            request.num_max_contacts = 1
+        self._results = list(self._gdata.collisionResults)
+        self._cap_list = [float(c) for c in self.caps]
+        # Which broad phase: coal's margin test is cheap on convex shapes and dear on BVH
+        # meshes, where the numpy capsule bounds (batched) win (benchmarks/bench_collision.py).
+        choice = broad_phase or ("capsules" if exact_meshes else "margin_test")
+        if choice not in ("margin_test", "capsules"):
+            raise ValueError(f"broad_phase must be 'margin_test' or 'capsules', not {choice!r}")
+        self._margin_test = choice == "margin_test"
+        self._frames = np.array(pair_set.frames, dtype=int)
+        self._local_a = np.array(ends_a).reshape(-1, 3)
+        self._local_b = np.array(ends_b).reshape(-1, 3)
+        self._radii = np.array(radii, dtype=float)
+        self._obstacles = obstacles
+        self._first = np.array([p.first for p in pair_set.pairs], dtype=int)
+        self._second = np.array([p.second for p in pair_set.pairs], dtype=int)
+        self._with_obstacle = np.array([p.with_obstacle for p in pair_set.pairs], dtype=bool)
+        self._obstacle_pairs = np.flatnonzero(self._with_obstacle)
+        self._self_pairs = np.flatnonzero(~self._with_obstacle)
+        self.labels = tuple(p.label for p in pair_set.pairs)
+        self._exact_meshes = exact_meshes
+
+    @staticmethod
+    def _joint_slots(model: Any, chain: SerialChain) -> tuple[np.ndarray, np.ndarray]:
+        """Where each chain joint sits in pinocchio's q: an index, and whether it is (cos, sin)."""
+        index, as_cos = [], []
+        for name in chain.joint_names:
+            joint = model.joints[model.getJointId(name)]
+            index.append(joint.idx_q)
+            as_cos.append(joint.nq == 2)  # continuous joints are stored as (cos q, sin q)
+        return np.array(index, dtype=int), np.array(as_cos, dtype=bool)
+
+    def pin_configuration(self, q: FloatArray) -> FloatArray:
+        """pinocchio's configuration vector of a chain configuration ``(n,)``."""
+        out = self._q0.copy()
+        if not self._q_cos.any():
+            out[self._q_index] = q
+            return out
+        for k, (i, as_cos) in enumerate(zip(self._q_index, self._q_cos, strict=True)):
+            if as_cos:
+                out[i], out[i + 1] = np.cos(q[k]), np.sin(q[k])
+            else:
+                out[i] = q[k]
+        return out
+
+    @property
+    def n_pairs(self) -> int:
+        return len(self.labels)
+
+    def lower_bounds(self, rot: FloatArray, pos: FloatArray) -> FloatArray:
+        r"""Broad-phase bounds :math:`\ell_p \le d_p` ``(B, P)`` [m] from chain frames: each
+        element's bounding capsule against the obstacle (the shape's own cheap bound) or
+        against the other element's capsule (segment distance minus both radii)."""
+        frame_rot, frame_pos = rot[:, self._frames], pos[:, self._frames]
+        a = frame_pos + np.einsum("bkij,kj->bki", frame_rot, self._local_a)
+        b = frame_pos + np.einsum("bkij,kj->bki", frame_rot, self._local_b)
+        bound = np.empty((rot.shape[0], self.n_pairs))
+        if self._obstacle_pairs.size:
+            per_obstacle = np.stack(
+                [o.broad_phase_distance(a, b, self._radii) for o in self._obstacles], axis=-1
+            )  # (B, elements, obstacles)
+            pairs = self._obstacle_pairs
+            bound[:, pairs] = per_obstacle[:, self._first[pairs], self._second[pairs]]
+        if self._self_pairs.size:
+            i, j = self._first[self._self_pairs], self._second[self._self_pairs]
+            gap = segment_segment_distance(a[:, i], b[:, i], a[:, j], b[:, j])
+            bound[:, self._self_pairs] = gap - self._radii[i] - self._radii[j]
+        return bound
+
+    def _narrow(self, q: FloatArray, pairs: np.ndarray, placed: bool = False) -> list[Any]:
+        """coal's signed distance of ``pairs`` at q (``placed``: the geometry is already there)."""
+        pin = self._pin
+        if not placed:
+            pin.updateGeometryPlacements(
+                self._model, self._data, self._geom, self._gdata, self.pin_configuration(q)
+            )
+        return [pin.computeDistance(self._geom, self._gdata, int(p)) for p in pairs]
+
+    def candidates_by_margin_test(self, q: FloatArray) -> np.ndarray:
+        """Pairs ``(k,)`` of one configuration that coal cannot prove farther than
+        :math:`d_{0,p} + m` apart (its collision test with that security margin, all pairs in
+        pinocchio's C++ loop): the broad phase of a single configuration."""
+        self._pin.computeCollisions(
+            self._model, self._data, self._geom, self._gdata, self.pin_configuration(q), False
+        )
+        return np.array([r.isCollision() for r in self._results], dtype=bool)
+
+    def clearances(self, q: FloatArray) -> FloatArray:
+        r"""Clearance ``(..., P)`` [m] of every pair, :math:`\min(d_p, d_{0,p} + m)` (module
+        docstring), pairs in order."""
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1 and self._margin_test:  # the solvers' case: no batch bookkeeping
+            return self._one(q)
+        flat = q.reshape(-1, q.shape[-1])
+        values = np.tile(self.caps, (flat.shape[0], 1))
+        if self._margin_test:
+            for b, qb in enumerate(flat):
+                values[b] = self._one(qb)
+            return values.reshape(q.shape[:-1] + (self.n_pairs,))
+        rot, pos = self.chain.frames(flat)
+        candidates = self.lower_bounds(rot, pos) < self.caps
+        for row in np.flatnonzero(candidates.any(axis=1)):
+            pairs = np.flatnonzero(candidates[row])
+            distance = [r.min_distance for r in self._narrow(flat[row], pairs)]
+            values[row, pairs] = np.minimum(distance, self.caps[pairs])
+        return values.reshape(q.shape[:-1] + (self.n_pairs,))
+
+    def _one(self, q: FloatArray) -> FloatArray:
+        """:meth:`clearances` of one configuration with the margin test, in plain loops."""
+        pin, geom, gdata = self._pin, self._geom, self._gdata
+        pin.computeCollisions(
+            self._model, self._data, geom, gdata, self.pin_configuration(q), False
+        )
+        values = self.caps.copy()
+        caps = self._cap_list
+        for k, result in enumerate(self._results):
+            if result.isCollision():
+                values[k] = min(pin.computeDistance(geom, gdata, k).min_distance, caps[k])
+        return values
+
+    def _candidates(self, q: FloatArray) -> tuple[np.ndarray, bool]:
+        """Pairs of one configuration that may lie below their cap, and whether the geometry
+        has been placed at q on the way."""
+        if self._margin_test:
+            return np.flatnonzero(self.candidates_by_margin_test(q)), True
+        rot, pos = self.chain.frames(q)
+        return np.flatnonzero(self.lower_bounds(rot[None], pos[None])[0] < self.caps), False
+
+    def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Clearances ``(P,)`` [m] and their Jacobian ``(P, n)`` [m/rad] at one configuration
+        (zero rows where the clearance is capped)."""
+        q = np.asarray(q, dtype=float)
+        n = self.chain.n_joints
+        rot, pos = self.chain.frames(q)
+        values = self.caps.copy()
+        rows = np.zeros((self.n_pairs, n))
+        pairs, placed = self._candidates(q)
+        results = self._narrow(q, pairs, placed=placed)
+        distance = np.array([r.min_distance for r in results])
+        near = distance < self.caps[pairs]
+        pairs, results, distance = (
+            pairs[near],
+            [r for r, k in zip(results, near, strict=True) if k],
+            distance[near],
+        )
+        values[pairs] = distance
+        if pairs.size == 0:
+            return values, rows
+        to_base = self._base_world
+        p1 = np.array([r.getNearestPoint1() for r in results]) @ to_base[:3, :3].T + to_base[:3, 3]
+        p2 = np.array([r.getNearestPoint2() for r in results]) @ to_base[:3, :3].T + to_base[:3, 3]
+        normals = self._normals(results, p1, p2, distance)
+        first_frames = self._frames[self._first[pairs]]
+        jac1 = self.chain.point_jacobian_from_frames(rot, pos, first_frames, p1)
+        own = np.einsum("kd,kdn->kn", normals, jac1)
+        selfs = ~self._with_obstacle[pairs]
+        grad = -own
+        if selfs.any():
+            second_frames = self._frames[self._second[pairs[selfs]]]
+            jac2 = self.chain.point_jacobian_from_frames(rot, pos, second_frames, p2[selfs])
+            grad[selfs] = np.einsum("kd,kdn->kn", normals[selfs], jac2) - own[selfs]
+        rows[pairs] = grad
+        return values, rows
+
+    def _normals(
+        self, results: list[Any], p1: FloatArray, p2: FloatArray, distance: FloatArray
+    ) -> FloatArray:
+        """Unit normals ``(k, 3)`` from body 1 to body 2 in the base frame: from the witness
+        points where they are apart (coal leaves the normal unset for exact meshes), else coal's."""
+        gap = p2 - p1
+        norm = np.linalg.norm(gap, axis=1, keepdims=True)
+        from_points = gap / np.where(norm > 1e-9, norm, 1.0) * np.sign(distance)[:, None]
+        coal_normals = np.array([r.normal for r in results]).reshape(-1, 3)
+        usable = np.abs(np.linalg.norm(coal_normals, axis=1) - 1.0) < 1e-6
+        fallback = np.where(usable[:, None], coal_normals @ self._base_world[:3, :3].T, 0.0)
+        return np.asarray(np.where(norm > 1e-9, from_points, fallback))
+
+    def all_distances(self, q: FloatArray) -> int:
+        """pinocchio's ``computeDistances`` on every pair of one configuration (no broad phase,
+        no values read back): the floor of what the geometry costs, for benchmarks."""
+        return int(
+            self._pin.computeDistances(
+                self._model, self._data, self._geom, self._gdata, self.pin_configuration(q)
+            )
+        )
