@@ -32,6 +32,8 @@ SPATIAL_METHODS = (
     "extended_jacobian",
     "slsqp",
     "sampled_dynamic_programming",
+    "self_motion",
+    "dynamic_programming",
 )
 """Methods that handle a spatial arm; the others are refused at load time and by the runner.
 

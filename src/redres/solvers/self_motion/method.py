@@ -28,6 +28,10 @@ from redres.strategy import StepOutcome, describe_step, solve_sequential
 
 def run_self_motion(problem: Problem, options: SelfMotionOptions, settings: RunSettings) -> Result:
     """Pose after pose, the global minimiser of the step cost over the pose's self-motion."""
+    if _is_spatial(problem):
+        from redres.spatial.self_motion_method import run_spatial_self_motion
+
+        return run_spatial_self_motion(problem, options, settings)
     motion = planar_self_motion(problem.robot, "self_motion")
     solver = SelfMotionStepSolver(motion, options, np.random.default_rng(settings.seed))
     return solve_sequential(
@@ -48,6 +52,10 @@ def run_dynamic_programming(
     ``keep_going`` has no effect: a global search has no "next pose" to carry on from when a
     pose cannot be reached; the result stops before it, as the sequential methods do.
     """
+    if _is_spatial(problem):
+        from redres.spatial.self_motion_method import run_spatial_dynamic_programming
+
+        return run_spatial_dynamic_programming(problem, options, settings)
     motion = planar_self_motion(problem.robot, "dynamic_programming")
     start = time.perf_counter()
     seed, seed_evaluations = _sequential_seed(problem, motion, options, settings)
@@ -80,6 +88,11 @@ def run_dynamic_programming(
         wall_time_s=time.perf_counter() - start,
         info=info,
     )
+
+
+def _is_spatial(problem: Problem) -> bool:
+    """A URDF arm's problem (checked by class name: the planar path imports no spatial code)."""
+    return type(problem).__name__ == "SpatialProblem"
 
 
 def _sequential_seed(

@@ -3,9 +3,27 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from redres.errors import OptionError
 from redres.solvers.self_motion.samples import TieBreak
+
+IkBackend = Literal["auto", "eaik", "numeric"]
+
+
+def parse_locked_joints(text: str) -> tuple[int, ...] | None:
+    """``"auto"`` -> None, ``"3"`` or ``"3, 7"`` -> joint numbers (from 1)."""
+    if text.strip() == "auto":
+        return None
+    try:
+        joints = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise OptionError(
+            "locked_joints", text, '"auto" or joint numbers like "7" or "3,7"'
+        ) from None
+    if any(j < 1 for j in joints):
+        raise OptionError("locked_joints", text, "joint numbers from 1")
+    return joints
 
 
 def _require(name: str, value: float, ok: bool, expected: str) -> None:
@@ -45,6 +63,11 @@ class SelfMotionOptions:
             See :data:`~redres.solvers.self_motion.samples.TieBreak`.
         use_step_box: also impose the per-step box q_prev ± step_bounds (off by default: the
             method looks for the best configuration anywhere on the self-motion manifold).
+        locked_joints: URDF arms only: the joints held as redundant coordinates, comma
+            separated joint numbers from 1 (``"auto"``: the last n − 6, e.g. joint 7 of a
+            Panda); with a free tool axis its angle is a redundant coordinate too.
+        ik_backend: URDF arms only: ``"auto"`` (EAIK, the ``ik`` extra, where it decomposes the
+            chain, else numeric), ``"eaik"`` or ``"numeric"`` (damped Newton from seeded starts).
     """
 
     samples: int = 720
@@ -56,9 +79,12 @@ class SelfMotionOptions:
     max_evaluations: int = 1000
     tie_break: TieBreak = "redundant_joints"
     use_step_box: bool = False
+    locked_joints: str = "auto"
+    ik_backend: IkBackend = "auto"
 
     def __post_init__(self) -> None:
         _require("samples", self.samples, self.samples >= 3, "an integer >= 3")
+        parse_locked_joints(self.locked_joints)
         _require("window", self.window, self.window > 0.0, "a number > 0")
         _require("candidates", self.candidates, self.candidates >= 1, "an integer >= 1")
         _require("zoom_points", self.zoom_points, self.zoom_points >= 3, "an integer >= 3")
@@ -92,6 +118,15 @@ class DynamicProgrammingOptions:
             sequential optimum (it matters with r ≥ 2, where the grid is coarse, and for the
             ∞-norm; on ``paper-circle`` with the 1-norm the graph search's path is cheaper).
         use_step_box: impose the per-step box |q_i − q_(i−1)| ≤ step_bounds on every transition.
+        refine: refine the exact-tracking optimum inside the pose tolerance (every pose at once,
+            :mod:`~redres.solvers.refine`) and return that path; ``Result.info`` keeps the
+            exact-tracking total and the gain.
+        refine_iterations: most linear programmes of that refinement.
+        locked_joints: URDF arms: as for ``self_motion``.
+        ik_backend: URDF arms: as for ``self_motion``.
+        workers: URDF arms: local processes sampling the poses' layers (1: in this process).
+        scheduler: URDF arms: a dask scheduler address for the layers (``redres sweep``'s
+            ``--scheduler``); empty: local.
     """
 
     samples: int = 180
@@ -104,8 +139,16 @@ class DynamicProgrammingOptions:
     check_halved: bool = True
     sequential_seed: bool = True
     use_step_box: bool = False
+    refine: bool = True
+    refine_iterations: int = 60
+    locked_joints: str = "auto"
+    ik_backend: IkBackend = "auto"
+    workers: int = 1
+    scheduler: str = ""
 
     def __post_init__(self) -> None:
+        parse_locked_joints(self.locked_joints)
+        _require("workers", self.workers, self.workers >= 1, "an integer >= 1")
         _require("samples", self.samples, self.samples >= 4, "an integer >= 4")
         _require("band_deg", self.band_deg, self.band_deg > 0.0, "a number > 0")
         _require("refine_factor", self.refine_factor, self.refine_factor >= 2, "an integer >= 2")

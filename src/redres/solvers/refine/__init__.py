@@ -1,0 +1,44 @@
+"""Whole-path refinement inside the pose tolerance, for planar and spatial arms.
+
+:func:`refine_within_tolerance` takes a feasible path (typically the exact-tracking global
+optimum of ``dynamic_programming``) and moves every pose at once inside its tolerance band to
+lower the total joint motion (:mod:`~redres.solvers.refine.slp`), with the per-pose linear
+models of :mod:`~redres.solvers.refine.models`. Never worse than its start, never infeasible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from redres.problem import Problem
+from redres.robots.base import FloatArray
+from redres.solvers.refine.models import PlanarPoseModel, SpatialPoseModel
+from redres.solvers.refine.slp import Refinement, refine_path
+
+__all__ = ["Refinement", "refine_within_tolerance"]
+
+
+def refine_within_tolerance(
+    problem: Problem, path: FloatArray, iterations: int = 60, use_box: bool = False
+) -> Refinement:
+    """Refine ``path`` ``(N, n)`` (poses 1..N, after ``problem.initial_joints``).
+
+    Args:
+        problem: planar or spatial problem (its tolerance, clearance and joint limits).
+        path: a feasible path; an infeasible one is returned unchanged.
+        iterations: most linear programmes.
+        use_box: keep every step within the per-step box too.
+    """
+    spatial = hasattr(problem, "task_residual") and hasattr(problem, "clearance_jacobian")
+    model = SpatialPoseModel(problem) if spatial else PlanarPoseModel(problem)
+    box = problem.step_bounds if use_box else None
+    return refine_path(
+        model,
+        np.asarray(problem.initial_joints, dtype=float),
+        np.asarray(path, dtype=float),
+        problem.norm,
+        model.lower,
+        model.upper,
+        box,
+        iterations,
+    )

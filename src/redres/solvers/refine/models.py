@@ -1,0 +1,123 @@
+r"""Each pose's linear model :math:`A\delta \le b` for the refinement, planar and spatial.
+
+**Planar** (tolerance a box per component): with the signed task error
+:math:`e = x_d - f(q)` and :math:`J = \partial f/\partial q`, :math:`|e - J\delta| \le \epsilon`
+componentwise; clearances :math:`d + G\delta \ge d_0` (:mod:`~redres.solvers.baselines.gradients`).
+
+**Spatial** (tolerance balls): with the residual :math:`r = (p_d - p, e_R)` of
+:meth:`~redres.spatial.problem.SpatialProblem.task_residual` (its rotation part's norm is the
+orientation error, also with a free tool axis) and :math:`\dot r = -J\dot q`, the balls
+:math:`\|r_p - J_p\delta\| \le \varepsilon_p`, :math:`\|r_R - J_R\delta\| \le \varepsilon_\theta`
+are replaced by the polytopes :math:`u_k^\top(r - J\delta) \le \rho\,\varepsilon` over
+:data:`DIRECTIONS` (a Fibonacci sphere), with :math:`\rho = \cos\theta_c` for their covering
+angle :math:`\theta_c`, which lie inside the balls. Every right-hand side is at least 0, so
+:math:`\delta = 0` is always a solution of the model (a pose already past a facet may not go
+further past it). The true constraints decide in the end (:meth:`feasible`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from redres.problem import Problem
+from redres.robots.base import FloatArray
+from redres.solvers.baselines.gradients import clearance_jacobian, task_error, task_jacobian
+
+
+def fibonacci_directions(count: int) -> FloatArray:
+    """``count`` unit vectors spread evenly over the sphere ``(count, 3)``."""
+    k = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * k / count
+    phi = np.pi * (1.0 + 5.0**0.5) * k
+    r = np.sqrt(1.0 - z * z)
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def covering_cosine(directions: FloatArray, samples: int = 20000) -> float:
+    """cos of the largest angle from a unit vector to its nearest direction, estimated on a
+    dense Fibonacci set (less a margin of 1e-3 for the points between)."""
+    probe = fibonacci_directions(samples)
+    return float(np.min(np.max(probe @ directions.T, axis=1))) - 1e-3
+
+
+DIRECTIONS = fibonacci_directions(64)
+CLEARANCE_MARGIN = 1e-6
+"""[m] kept above d0 by the model: at a vertex with the clearance active the LP lands on d0
+exactly and the true (curved) clearance would fall just below it."""
+RHO = covering_cosine(DIRECTIONS)
+"""Polytope radius as a fraction of the ball's (≈ 0.97 with 64 directions)."""
+
+
+class PlanarPoseModel:
+    """:class:`~redres.solvers.refine.slp.PoseModel` of a planar problem."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        limits = problem.robot.joint_limits
+        n = problem.n_joints
+        self.lower = np.full(n, -np.inf) if limits is None else limits[:, 0]
+        self.upper = np.full(n, np.inf) if limits is None else limits[:, 1]
+
+    def rows(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        problem = self.problem
+        target = problem.targets[index]
+        e = task_error(problem, q, target)
+        jac = task_jacobian(problem, q)
+        tol = np.asarray(problem.tolerance, dtype=float)
+        a = [-jac, jac]
+        b = [np.maximum(tol - e, 0.0), np.maximum(tol + e, 0.0)]
+        values, grad = clearance_jacobian(problem, q)
+        if values.size:
+            a.append(-grad)
+            b.append(np.maximum(values - problem.min_distance - CLEARANCE_MARGIN, 0.0))
+        return np.vstack(a), np.concatenate(b)
+
+    def residual(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Task residual and its Jacobian (r(q + δ) ≈ r - Jδ)."""
+        return task_error(self.problem, q, self.problem.targets[index]), task_jacobian(
+            self.problem, q
+        )
+
+    def correct(self, index: int, q: FloatArray, delta: FloatArray) -> FloatArray:
+        r"""Second-order correction of the move: from :math:`q' = q + \delta`, the least-norm
+        :math:`c = J(q')^+ (r(q') - (r(q) - J(q)\delta))` so that the task residual at
+        :math:`q' + c` is the one the linear model predicted (to second order in c)."""
+        r, jac = self.residual(index, q)
+        moved = q + delta
+        r_new, jac_new = self.residual(index, moved)
+        predicted = r - jac @ delta
+        step = np.linalg.lstsq(jac_new, r_new - predicted, rcond=1e-10)[0]
+        return np.asarray(moved + step)
+
+    def feasible(self, index: int, q: FloatArray) -> bool:
+        constraints = self.problem.constraints(q, self.problem.targets[index])
+        inside = np.all((q >= self.lower) & (q <= self.upper))
+        return bool(np.all(constraints <= 0.0) and inside)
+
+
+class SpatialPoseModel(PlanarPoseModel):
+    """:class:`~redres.solvers.refine.slp.PoseModel` of a spatial problem (module docstring)."""
+
+    def residual(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        problem = self.problem
+        return (
+            problem.task_residual(q, problem.targets[index]),  # type: ignore[attr-defined]
+            problem.task_jacobian(q),  # type: ignore[attr-defined]
+        )
+
+    def rows(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        problem = self.problem
+        target = problem.targets[index]
+        r = problem.task_residual(q, target)  # type: ignore[attr-defined]
+        jac = problem.task_jacobian(q)  # type: ignore[attr-defined]
+        eps_p, eps_r = problem.task_tolerances
+        a = [-DIRECTIONS @ jac[:3], -DIRECTIONS @ jac[3:]]
+        b = [
+            np.maximum(RHO * eps_p - DIRECTIONS @ r[:3], 0.0),
+            np.maximum(RHO * eps_r - DIRECTIONS @ r[3:], 0.0),
+        ]
+        values, grad = problem.clearance_jacobian(q)  # type: ignore[attr-defined]
+        if values.size:
+            a.append(-grad)
+            b.append(np.maximum(values - problem.min_distance - CLEARANCE_MARGIN, 0.0))
+        return np.vstack(a), np.concatenate(b)

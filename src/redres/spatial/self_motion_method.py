@@ -1,0 +1,63 @@
+"""Runners of ``self_motion`` and ``dynamic_programming`` for URDF arms.
+
+Plain functions ``(problem, options, settings) -> Result`` so the method registry can name them
+for the ``urdf`` robot kind; :mod:`redres.solvers.self_motion.method` dispatches to them today.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from redres.methods import RunSettings
+from redres.problem import Problem
+from redres.result import Result
+from redres.solvers.self_motion.options import (
+    DynamicProgrammingOptions,
+    SelfMotionOptions,
+    parse_locked_joints,
+)
+from redres.spatial.problem import SpatialProblem
+from redres.spatial.self_motion import SpatialSelfMotionStepSolver
+from redres.spatial.self_motion_param import SelfMotion
+from redres.strategy import solve_sequential
+
+
+def _motion(
+    problem: SpatialProblem, options: SelfMotionOptions | DynamicProgrammingOptions, seed: int
+) -> SelfMotion:
+    locked = parse_locked_joints(options.locked_joints)
+    return SelfMotion(problem, locked, options.ik_backend, seed)
+
+
+def run_spatial_self_motion(
+    problem: Problem, options: SelfMotionOptions, settings: RunSettings
+) -> Result:
+    """Pose after pose, the global minimiser over every IK branch and redundant coordinate."""
+    assert isinstance(problem, SpatialProblem)
+    motion = _motion(problem, options, settings.seed)
+    solver = SpatialSelfMotionStepSolver(motion, options)
+    result = solve_sequential(
+        problem,
+        solver,
+        "self_motion",
+        keep_going=settings.keep_going,
+        use_box=options.use_step_box,
+        on_step=settings.on_step,
+    )
+    info = {
+        "ik": motion.backend,
+        "redundant_coordinates": [c.name for c in motion.coordinates],
+        "ik_calls": solver.ik_calls,
+    }
+    return dataclasses.replace(result, info={**result.info, **info})
+
+
+def run_spatial_dynamic_programming(
+    problem: Problem, options: DynamicProgrammingOptions, settings: RunSettings
+) -> Result:
+    """The whole path: shortest path over branches x samples, then refinement (global_path)."""
+    from redres.spatial.global_path import solve_global_path
+
+    assert isinstance(problem, SpatialProblem)
+    motion = _motion(problem, options, settings.seed)
+    return solve_global_path(problem, motion, options, settings)

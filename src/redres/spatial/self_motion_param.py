@@ -1,0 +1,213 @@
+r"""The self-motion of a spatial arm, parametrised by its redundant coordinates.
+
+A full pose fixes 6 of the chain's n joint coordinates up to finitely many branches; the
+redundant coordinates :math:`s \in \mathbb{R}^r` are
+
+- the rotation :math:`\psi` about the tool z-axis when that axis is free (``free_axis``): the
+  target rotation becomes :math:`R_d R_z(\psi)`, :math:`\psi \in [-\pi, \pi)`, periodic;
+- the n − 6 *locked* joints, held at their values (default: the last n − 6 joints, which
+  :mod:`~redres.spatial.analytic_ik` folds into the tool, so one analytic solver serves every
+  value; a scenario may name others with the method option ``locked_joints``).
+
+For each s, :class:`SelfMotion` returns every branch :math:`q_k(s)` (closed form through
+EAIK, or the numeric fallback), each joint mapped to the representative
+:math:`q + 2\pi m` inside its limits nearest a reference configuration (joints with a range
+of 2π or more have several), and which branches exist, are within the limits and keep d0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from redres.errors import OptionError
+from redres.robots.base import FloatArray
+from redres.spatial.analytic_ik import BranchSolver
+from redres.spatial.problem import SpatialProblem
+from redres.spatial.rotations import quaternion_to_matrix
+
+TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class Coordinate:
+    """One redundant coordinate: the free tool angle (``joint`` None) or a locked joint."""
+
+    name: str
+    joint: int | None
+    lower: float
+    upper: float
+    periodic: bool
+
+
+@dataclass(frozen=True)
+class States:
+    """Branches of a batch of coordinate values: configurations ``(S, K, n)`` [rad], which
+    exist and lie within the limits ``(S, K)``, which also keep d0 ``(S, K)``, and the
+    smallest clearance of each ``(S, K)`` [m] (inf without obstacles)."""
+
+    q: FloatArray
+    exact: np.ndarray
+    feasible: np.ndarray
+    min_clearance: FloatArray
+
+
+class SelfMotion:
+    """Redundant coordinates and all IK branches of a spatial problem (module docstring).
+
+    Args:
+        problem: the spatial problem.
+        locked_joints: 1-based joints to lock, or ``None`` for the default (the last n − 6).
+        backend: IK backend (:class:`~redres.spatial.analytic_ik.BranchSolver`).
+        seed: seed of the numeric fallback.
+    """
+
+    def __init__(
+        self,
+        problem: SpatialProblem,
+        locked_joints: tuple[int, ...] | None = None,
+        backend: Literal["auto", "eaik", "numeric"] = "auto",
+        seed: int = 0,
+    ) -> None:
+        chain = problem.spatial_chain
+        n = chain.n_joints
+        if n < 6:
+            raise OptionError(
+                "locked_joints", locked_joints, f"an arm of 6 or more joints (this one has {n})"
+            )
+        if locked_joints is None:
+            locked = tuple(range(6, n))
+        else:
+            if len(locked_joints) != n - 6 or len(set(locked_joints)) != len(locked_joints):
+                raise OptionError(
+                    "locked_joints", list(locked_joints), f"{n - 6} distinct joint numbers 1..{n}"
+                )
+            if any(not 1 <= j <= n for j in locked_joints):
+                raise OptionError("locked_joints", list(locked_joints), f"joint numbers 1..{n}")
+            locked = tuple(sorted(j - 1 for j in locked_joints))
+        self.problem = problem
+        self.chain = chain
+        self.locked = locked
+        self.solver = BranchSolver(chain, locked, backend, seed)
+        coords: list[Coordinate] = []
+        if problem.free_axis:
+            coords.append(Coordinate("tool_angle", None, -np.pi, np.pi, True))
+        for j in locked:
+            lo, hi = (float(v) for v in chain.limits[j])
+            periodic = not (np.isfinite(lo) and np.isfinite(hi)) or hi - lo >= TWO_PI
+            if periodic:
+                lo, hi = -np.pi, np.pi
+            coords.append(Coordinate(chain.joint_names[j], j, lo, hi, periodic))
+        self.coordinates = tuple(coords)
+        limits = chain.limits
+        revolute = np.array([t == "revolute" for t in chain.joint_types])
+        self._revolute = revolute
+        self._lower, self._upper = limits[:, 0], limits[:, 1]
+        self.wrapping = revolute & ((limits[:, 1] - limits[:, 0]) >= TWO_PI)
+        """Joints with more than one representative in their limits (steps taken mod 2π)."""
+
+    @property
+    def redundancy(self) -> int:
+        return len(self.coordinates)
+
+    @property
+    def backend(self) -> str:
+        return self.solver.backend
+
+    # -- coordinates of a configuration -------------------------------------------------------
+    def coordinates_of(self, q: FloatArray, target: FloatArray) -> FloatArray:
+        r"""The coordinates ``(r,)`` of configuration q at ``target``: :math:`\psi` from
+        :math:`R_d^T R(q) \approx R_z(\psi)`, locked joints' values (exact only on the pose)."""
+        values = []
+        if self.problem.free_axis:
+            rot = self.chain.tip_transform(np.asarray(q, float))[0]
+            rel = quaternion_to_matrix(np.asarray(target[3:], float)).T @ rot
+            values.append(float(np.arctan2(rel[1, 0], rel[0, 0])))
+        values.extend(float(q[j]) for j in self.locked)
+        return np.array(values)
+
+    # -- branches ---------------------------------------------------------------------------
+    def states(
+        self,
+        target: FloatArray,
+        s: FloatArray,
+        reference: FloatArray,
+        warm: FloatArray | None = None,
+    ) -> States:
+        """Every branch at each coordinate row of ``s`` ``(S, r)`` for one ``target`` ``(7,)``.
+
+        Joints are mapped to their representative nearest ``reference`` ``(n,)`` (or
+        ``(S, n)``); coordinates outside a locked joint's limits give no branch.
+        """
+        s = np.asarray(s, dtype=float).reshape(-1, self.redundancy)
+        count = s.shape[0]
+        rot_d = quaternion_to_matrix(np.asarray(target[3:], float))
+        rot = np.broadcast_to(rot_d, (count, 3, 3))
+        column = 0
+        if self.problem.free_axis:
+            psi = s[:, 0]
+            c, si = np.cos(psi), np.sin(psi)
+            rz = np.zeros((count, 3, 3))
+            rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1] = c, -si, si, c
+            rz[:, 2, 2] = 1.0
+            rot = rot_d @ rz
+            column = 1
+        pos = np.broadcast_to(np.asarray(target[:3], float), (count, 3))
+        values = s[:, column:]
+        q, exact = self.solver.branches(rot, pos, values, warm)
+        q, inside = self.representatives(q, reference)
+        exact &= inside
+        for k, coord in enumerate(self.coordinates):
+            if coord.joint is not None and not coord.periodic:
+                exact &= ((s[:, k] >= coord.lower) & (s[:, k] <= coord.upper))[:, None]
+        return self._with_clearance(q, exact)
+
+    def representatives(
+        self, q: FloatArray, reference: FloatArray
+    ) -> tuple[FloatArray, np.ndarray]:
+        """Each revolute joint moved by a multiple of 2π into its limits, nearest
+        ``reference``; and whether every joint found a place within its limits."""
+        ref = np.asarray(reference, dtype=float)
+        while ref.ndim < q.ndim:
+            ref = ref[..., None, :] if ref.ndim == q.ndim - 1 else ref[None]
+        turns = np.round((ref - q) / TWO_PI)
+        best = q.copy()
+        best_gap = np.full(q.shape, np.inf)
+        for shift in (-1.0, 0.0, 1.0):
+            cand = q + TWO_PI * (turns + shift)
+            cand = np.where(self._revolute, cand, q)
+            ok = (cand >= self._lower) & (cand <= self._upper)
+            gap = np.where(ok, np.abs(cand - ref), np.inf)
+            better = gap < best_gap
+            best = np.where(better, cand, best)
+            best_gap = np.where(better, gap, best_gap)
+        return best, np.all(np.isfinite(best_gap), axis=-1)
+
+    def _with_clearance(self, q: FloatArray, exact: np.ndarray) -> States:
+        problem = self.problem
+        low = np.full(exact.shape, np.inf)
+        feasible = exact.copy()
+        if problem.has_clearance:
+            where = np.nonzero(exact)  # clearances of the branches that exist only
+            low[where] = np.min(problem.clearances(q[where]), axis=-1)
+            feasible &= low >= problem.min_distance
+        return States(q, exact, feasible, low)
+
+    # -- grids ------------------------------------------------------------------------------
+    def grid_axes(self, samples: int, anchor: FloatArray) -> list[FloatArray]:
+        """Per coordinate, values spaced ≈ 2π/``samples`` (r = 1) or 2π/⌊samples^(1/r)⌉ over
+        its range, containing ``anchor``'s value (periodic: a whole turn from it)."""
+        r = self.redundancy
+        per_turn = samples if r == 1 else max(4, round(samples ** (1.0 / r)))
+        axes = []
+        for coord, a in zip(self.coordinates, anchor, strict=True):
+            h = TWO_PI / per_turn
+            if coord.periodic:
+                axes.append(a + h * np.arange(per_turn) - h * (per_turn // 2))
+            else:
+                below = np.arange(a, coord.lower - 1e-12, -h)[::-1]
+                above = np.arange(a + h, coord.upper + 1e-12, h)
+                axes.append(np.concatenate([below, above]))
+        return axes
