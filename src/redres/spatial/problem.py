@@ -46,6 +46,7 @@ from redres.spatial.rotations import (
     rotation_error_vector,
 )
 from redres.spatial.scenario import SpatialScenario
+from redres.spatial.tool import with_tool
 from redres.spatial.urdf import load_chain
 
 
@@ -310,7 +311,7 @@ def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
     and radius.
     """
     spec = scenario.robot
-    chain = load_chain(spec.urdf_path, spec.base_link, spec.tip_link)
+    chain = with_tool(load_chain(spec.urdf_path, spec.base_link, spec.tip_link), spec.tool)
     starts, ends = chain.link_segments()
     clearance = scenario.clearance
     links: list[int] = []

@@ -28,6 +28,8 @@ class UrdfRobotSpec:
         joint_limits: limits from the file ``[lower, upper]`` per joint (±inf if unlimited).
         source_key: how the file names the URDF: ``file = ...`` (relative to the scenario) or
             ``package = ...``; with the value, for copies of the scenario.
+        tool: a tool on the tip link ``(x, y, z, roll, pitch, yaw)`` [m, rad]
+            (:mod:`redres.spatial.tool`); empty: none.
     """
 
     urdf_path: str
@@ -38,6 +40,7 @@ class UrdfRobotSpec:
     joint_limits: tuple[tuple[float, float], ...] | None
     source_key: tuple[str, str] = ("file", "")
     kind: str = "urdf"
+    tool: tuple[float, ...] = ()
 
     @property
     def n_joints(self) -> int:

@@ -106,7 +106,18 @@ def _urdf_path(table: Table, folder: Path) -> tuple[Path, tuple[str, str]]:
 
 
 def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
-    table.reject_unknown(("kind", "file", "package", "base_link", "tip_link", "initial_joints"))
+    table.reject_unknown(
+        (
+            "kind",
+            "file",
+            "package",
+            "base_link",
+            "tip_link",
+            "initial_joints",
+            "tool_xyz",
+            "tool_rpy_deg",
+        )
+    )
     path, source_key = _urdf_path(table, folder)
     base_link, tip_link = table.string("base_link"), table.string("tip_link")
     try:
@@ -130,7 +141,17 @@ def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
         joint_names=chain.joint_names,
         joint_limits=tuple((float(lo), float(hi)) for lo, hi in chain.limits),
         source_key=source_key,
+        tool=_tool(table),
     )
+
+
+def _tool(table: Table) -> tuple[float, ...]:
+    """``tool_xyz`` [m] and ``tool_rpy_deg`` [deg] as ``(x, y, z, r, p, y)`` [m, rad]."""
+    if not table.has("tool_xyz") and not table.has("tool_rpy_deg"):
+        return ()
+    xyz = table.numbers("tool_xyz", [0.0, 0.0, 0.0], length=3)
+    rpy = table.numbers("tool_rpy_deg", [0.0, 0.0, 0.0], length=3)
+    return tuple(float(v) for v in xyz) + tuple(math.radians(v) for v in rpy)
 
 
 def _quaternion(table: Table, name: str, default: object = None) -> np.ndarray:

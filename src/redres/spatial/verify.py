@@ -152,6 +152,22 @@ def _chain(model: Any, base: str, tip: str) -> list[Any]:
     return joints[::-1]
 
 
+def _tool_transform(tool: tuple[float, ...]) -> np.ndarray:
+    """The tool's 4×4 transform, written out here (URDF rpy) to share nothing with the solver."""
+    out = np.eye(4)
+    if tool:
+        x, y, z, roll, pitch, yaw = tool
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        out[:3, :3] = [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+        out[:3, 3] = (x, y, z)
+    return out
+
+
 def verify_spatial_trajectory(
     scenario: SpatialScenario,
     trajectory: np.ndarray,
@@ -185,6 +201,8 @@ def verify_spatial_trajectory(
     clearance_spec = scenario.clearance
     d0 = clearance_spec.min_distance
 
+    tool = _tool_transform(getattr(spec, "tool", ()))
+
     def frame(link: str) -> np.ndarray:
         return np.asarray(model.get_transform(link, spec.base_link), dtype=float)
 
@@ -195,7 +213,7 @@ def verify_spatial_trajectory(
     for i in range(1, min(poses, scenario.n_poses) + 1):
         q = [float(v) for v in traj[i]]
         model.update_cfg({joint.name: value for joint, value in zip(moving, q, strict=True)})
-        tip = frame(spec.tip_link)
+        tip = frame(spec.tip_link) @ tool
         target = scenario.targets[i - 1]
         e_pos = float(np.linalg.norm(tip[:3, 3] - target[:3]))
         e_rot = _angle(tip[:3, :3], _target_rotation(target[3:]), free_axis)

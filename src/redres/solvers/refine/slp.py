@@ -40,6 +40,8 @@ _MIN_RADIUS = 1e-9
 _STATIONARY = 1e-9
 """Predicted decrease [rad] below which the path counts as stationary."""
 _HALVINGS = 4
+_CUT_ROUNDS = 1
+"""Rounds of added violated rows (every row is in the first: lazy rows only cost LPs here)."""
 _LP_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
 _LP_METHOD = "highs-ds"
 """Dual simplex: on these LPs (few active rows per pose) faster than interior point."""
@@ -203,27 +205,16 @@ def _solve_model(
         rhs.append(limit - steps)
         blocks.append(sparse.hstack([-s_op, zeros]))
         rhs.append(limit + steps)
-    rows, cols, vals, b_pose = [], [], [], []
-    offset = 0
+    pose_a, pose_b = [], []
     for i in range(n_poses):
         a, b = model.rows(i, path[i])
         # A row with b > ||a||_1 * radius holds for every move in the trust box: drop it.
         keep = b <= np.sum(np.abs(a), axis=1) * radius
-        a, b = a[keep], b[keep]
-        r_idx, c_idx = np.nonzero(np.ones_like(a, dtype=bool))
-        rows.append(r_idx + offset)
-        cols.append(c_idx + i * n)
-        vals.append(a.reshape(-1))
-        b_pose.append(b)
-        offset += a.shape[0]
-    pose_block = sparse.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-        shape=(offset, nd + nu),
-    )
-    blocks.append(pose_block)
-    rhs.append(np.concatenate(b_pose))
-    a_ub = sparse.vstack(blocks, format="csr")
-    b_ub = np.concatenate(rhs)
+        pose_a.append(a[keep])
+        pose_b.append(b[keep])
+    active = [np.ones(b.shape, bool) for b in pose_b]
+    base = sparse.vstack(blocks, format="csr")
+    base_rhs = np.concatenate(rhs)
     flat = path.reshape(-1)
     lo = np.maximum(-radius, np.tile(lower, n_poses) - flat)
     hi = np.minimum(radius, np.tile(upper, n_poses) - flat)
@@ -232,7 +223,48 @@ def _solve_model(
         [np.concatenate([lo, np.zeros(nu)]), np.concatenate([hi, np.full(nu, np.inf)])]
     )
     c = np.concatenate([np.zeros(nd), np.ones(nu)])
-    result = linprog(c, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method=_LP_METHOD, options=_LP_OPTIONS)
+    for _ in range(_CUT_ROUNDS):
+        pose_block, pose_rhs = _pose_rows(pose_a, pose_b, active, n, nd + nu)
+        a_ub = sparse.vstack([base, pose_block], format="csr")
+        b_ub = np.concatenate([base_rhs, pose_rhs])
+        result = linprog(
+            c, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method=_LP_METHOD, options=_LP_OPTIONS
+        )
+        if result.status != 0:
+            return None, np.inf
+        delta = np.asarray(result.x[:nd]).reshape(n_poses, n)
+        added = False
+        for i in range(n_poses):
+            violated = (pose_a[i] @ delta[i] > pose_b[i] + 1e-12) & ~active[i]
+            if np.any(violated):
+                active[i] = active[i] | violated
+                added = True
+        if not added:
+            break
     if result.status != 0:
         return None, np.inf
-    return np.asarray(result.x[:nd]).reshape(n_poses, n), float(result.fun)
+    return delta, float(result.fun)
+
+
+def _pose_rows(
+    pose_a: list[FloatArray],
+    pose_b: list[FloatArray],
+    active: list[np.ndarray],
+    n: int,
+    width: int,
+) -> tuple[Any, FloatArray]:
+    """The active pose rows as one sparse block ``(m, width)`` (pose i on columns i*n..)."""
+    rows, cols, vals, rhs = [], [], [], []
+    offset = 0
+    for i, (a, b, on) in enumerate(zip(pose_a, pose_b, active, strict=True)):
+        a, b = a[on], b[on]
+        r_idx, c_idx = np.nonzero(np.ones_like(a, dtype=bool))
+        rows.append(r_idx + offset)
+        cols.append(c_idx + i * n)
+        vals.append(a.reshape(-1))
+        rhs.append(b)
+        offset += a.shape[0]
+    block = sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(offset, width)
+    )
+    return block, np.concatenate(rhs)
