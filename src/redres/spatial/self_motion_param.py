@@ -105,8 +105,10 @@ class SelfMotion:
         revolute = np.array([t == "revolute" for t in chain.joint_types])
         self._revolute = revolute
         self._lower, self._upper = limits[:, 0], limits[:, 1]
-        self.wrapping = revolute & ((limits[:, 1] - limits[:, 0]) >= TWO_PI)
-        """Joints with more than one representative in their limits (steps taken mod 2π)."""
+        # Joints whose limits hold two representatives of every angle (a range of 4π, as a
+        # UR's ±2π): a path may take its steps mod 2π and still find room within the limits.
+        self.wrapping = revolute & ((limits[:, 1] - limits[:, 0]) >= 2.0 * TWO_PI - 1e-9)
+        """Joints whose steps the path search takes mod 2π."""
 
     @property
     def redundancy(self) -> int:

@@ -72,6 +72,8 @@ def run_dynamic_programming(
         info["halved"]["grid_total"] = halved.grid_total
     elif options.check_halved:
         info["halved"] = "same grid: too few samples per joint to halve"
+    if options.refine and path.unreachable_pose is None:
+        path = _refined(problem, path, options, info)
     records = _records(problem, path, options, (time.perf_counter() - start) / problem.n_poses)
     failed = next((r.pose for r in records if not r.met), None)
     status = Status.SUCCESS if failed is None else Status.INFEASIBLE
@@ -88,6 +90,24 @@ def run_dynamic_programming(
         wall_time_s=time.perf_counter() - start,
         info=info,
     )
+
+
+def _refined(
+    problem: Problem, path: PathOutcome, options: DynamicProgrammingOptions, info: dict[str, Any]
+) -> PathOutcome:
+    """The exact-tracking optimum refined inside the pose tolerance (:mod:`redres.solvers.refine`);
+    ``info`` keeps the exact-tracking total and the gain."""
+    from redres.solvers.refine import refine_within_tolerance
+
+    refined = refine_within_tolerance(
+        problem, path.trajectory[1:], options.refine_iterations, options.use_step_box
+    )
+    info["exact_tracking_total"] = path.total
+    info["refinement"] = refined.summary()
+    info["refinement_gain"] = path.total - refined.total
+    info["total"] = refined.total
+    trajectory = np.vstack([path.trajectory[:1], refined.trajectory])
+    return dataclasses.replace(path, trajectory=trajectory, total=refined.total)
 
 
 def _is_spatial(problem: Problem) -> bool:
