@@ -221,6 +221,7 @@ class BranchSolver:
         pos: FloatArray,
         values: FloatArray | None = None,
         warm: FloatArray | None = None,
+        check: bool = True,
     ) -> tuple[FloatArray, np.ndarray]:
         """Branches ``(B, K, n)`` and which are solutions ``(B, K)``, K ≤ ``MAX_BRANCHES``
         the most any pose has (absent branches are zeros, marked invalid).
@@ -229,6 +230,8 @@ class BranchSolver:
             rot, pos: tip poses ``(B, 3, 3)``, ``(B, 3)`` [m].
             values: locked joints' values ``(B, L)`` [rad] (L = ``len(locked)``).
             warm: extra starts for the numeric fallback ``(k, n)`` (ignored by EAIK).
+            check: re-check every branch by forward kinematics (:meth:`exact`); without it the
+                caller must check those it uses.
 
         Angles are EAIK's (in (-π, π]); joint limits are not applied here.
         """
@@ -242,14 +245,19 @@ class BranchSolver:
             q = self._numeric(rot, pos, vals, warm)
         valid = np.all(np.isfinite(q), axis=-1)
         safe = np.where(valid[..., None], q, 0.0)
-        rows, cols = np.nonzero(valid)  # the forward kinematics of existing branches only
-        t_rot, t_pos = self.chain.tip_transform(safe[rows, cols])
-        error_p = np.linalg.norm(t_pos - pos[rows], axis=-1)
-        error_r = rotation_angle(t_rot, rot[rows])
-        valid[rows, cols] = (error_p <= EXACT_TOLERANCE) & (error_r <= EXACT_TOLERANCE)
+        if check:
+            rows, cols = np.nonzero(valid)  # the forward kinematics of existing branches only
+            valid[rows, cols] = self.exact(safe[rows, cols], rot[rows], pos[rows])
         width = int(np.max(np.nonzero(valid.any(axis=0))[0], initial=-1)) + 1
         return safe[:, : max(width, 1)], valid[:, : max(width, 1)]
-        return safe, valid
+
+    def exact(self, q: FloatArray, rot: FloatArray, pos: FloatArray) -> np.ndarray:
+        """Whether configurations ``(m, n)`` put the tip on their poses to
+        :data:`EXACT_TOLERANCE` (redres' own forward kinematics)."""
+        t_rot, t_pos = self.chain.tip_transform(q)
+        error_p = np.linalg.norm(t_pos - pos, axis=-1)
+        error_r = rotation_angle(t_rot, rot)
+        return np.asarray((error_p <= EXACT_TOLERANCE) & (error_r <= EXACT_TOLERANCE))
 
 
 class _NoDecomposition:

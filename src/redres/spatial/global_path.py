@@ -44,8 +44,10 @@ from redres.strategy import StepOutcome, describe_step
 
 _TUBE_FACTOR = 4
 """Spacing ratio between tube levels."""
-_TUBE_GAIN = 1e-9
-"""[rad]: a tube level that lowers the total by less ends the exact-tracking zoom."""
+_TUBE_GAIN = 1e-4
+"""[rad]: a tube level that lowers the total by less ends the exact-tracking zoom (the
+refinement inside the tolerance follows, so finer exact-tracking digits would not change the
+result, only the reported exact-tracking optimum)."""
 
 
 def unwrap_path(start: FloatArray, path: FloatArray, wrapping: np.ndarray) -> FloatArray:

@@ -100,7 +100,7 @@ def _dask(
     try:
         from distributed import Client
     except ImportError:
-        raise MissingExtraError("distributed", "dask", "dynamic_programming's scheduler") from None
+        raise MissingExtraError("distributed", "dist", "dynamic_programming's scheduler") from None
     locked = parse_locked_joints(options.locked_joints)
     client: Any = Client(options.scheduler)
     try:

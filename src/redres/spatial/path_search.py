@@ -37,8 +37,12 @@ class EdgeCost:
     box: FloatArray | None = None
 
     def steps(self, dq: FloatArray) -> FloatArray:
-        wrapped = (dq + np.pi) % (2.0 * np.pi) - np.pi
-        return np.where(self.wrapping, wrapped, dq)
+        if not np.any(self.wrapping):
+            return dq
+        columns = np.nonzero(self.wrapping)[0]
+        out = np.array(dq, dtype=float)
+        out[..., columns] = (out[..., columns] + np.pi) % (2.0 * np.pi) - np.pi
+        return out
 
     def __call__(self, dq: FloatArray) -> FloatArray:
         dq = self.steps(dq)

@@ -39,9 +39,10 @@ SPATIAL_METHODS = (
 
 Pattern search only sees objective, constraints and bounds; the Jacobian baselines take the
 task error and clearance gradients from ``SpatialProblem.task_residual`` / ``task_jacobian`` /
-``clearance_jacobian`` (:class:`redres.solvers.baselines.gradients.FirstOrderModel`). The
-planar closed-form methods (``reduced_pattern_search``, ``self_motion``,
-``dynamic_programming``) are refused, and so is ``genetic``, not yet tried on spatial arms.
+``clearance_jacobian`` (:class:`redres.solvers.baselines.gradients.FirstOrderModel`).
+``self_motion`` and ``dynamic_programming`` run on every IK branch of the redundant
+coordinates (:mod:`redres.spatial.self_motion_param`). ``reduced_pattern_search`` (planar
+closed form) is refused, and so is ``genetic``, not yet tried on spatial arms.
 """
 
 

@@ -39,12 +39,30 @@ class SpatialSelfMotionStepSolver:
         self.options = options
         self.ik_calls = 0
 
-    def _evaluate(self, step: StepProblem, s: FloatArray) -> tuple[States, FloatArray]:
-        states = self.motion.states(step.target, s, step.q_prev, warm=step.q_prev[None])
+    def _evaluate(self, step: StepProblem, s: FloatArray, wanted: int) -> tuple[States, FloatArray]:
+        """States of ``s`` and their step costs (inf where infeasible).
+
+        Only the cheapest branches are checked (FK and clearance), in growing batches, until
+        ``wanted`` of them are feasible: every unchecked branch costs at least as much as every
+        checked one, so the best feasible ones are exact; the rest are reported infeasible.
+        """
+        found = self.motion.unchecked(step.target, s, step.q_prev, warm=step.q_prev[None])
         self.ik_calls += s.shape[0]
-        ok = states.feasible & np.all((states.q >= step.lower) & (states.q <= step.upper), axis=-1)
-        cost = np.where(ok, step_norm(states.q - step.q_prev, step.problem.norm), np.inf)
-        return states, cost
+        inside = found.exists & np.all((found.q >= step.lower) & (found.q <= step.upper), axis=-1)
+        raw = np.where(inside, step_norm(found.q - step.q_prev, step.problem.norm), np.inf)
+        order = np.argsort(raw, axis=None, kind="stable")
+        order = order[np.isfinite(raw.reshape(-1)[order])]
+        which = np.zeros(raw.shape, bool)
+        batch, done = max(8, 4 * wanted), 0
+        while True:
+            chosen = order[done : done + batch]
+            which.reshape(-1)[chosen] = True
+            done += chosen.size
+            states = self.motion.confirm(found, which)
+            if done >= order.size or int(np.count_nonzero(states.feasible)) >= wanted:
+                break
+            batch *= 4
+        return states, np.where(states.feasible & inside, raw, np.inf)
 
     def solve_step(self, step: StepProblem) -> StepOutcome:
         options, motion = self.options, self.motion
@@ -52,7 +70,7 @@ class SpatialSelfMotionStepSolver:
         anchor = motion.coordinates_of(step.q_prev, step.target)
         axes = motion.grid_axes(options.samples, anchor)
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, motion.redundancy)
-        states, cost = self._evaluate(step, grid)
+        states, cost = self._evaluate(step, grid, 8 * options.candidates)
         if not np.any(np.isfinite(cost)):
             return self._infeasible(step, states, calls_before)
         spacing = np.array([a[1] - a[0] if a.size > 1 else 1.0 for a in axes])
@@ -70,7 +88,7 @@ class SpatialSelfMotionStepSolver:
             s = (centres_a[:, None, :] + mesh[None] * widths[:, None, :]).reshape(
                 -1, motion.redundancy
             )
-            states_z, cost_z = self._evaluate(step, s)
+            states_z, cost_z = self._evaluate(step, s, 1)
             cost_z = cost_z.reshape(len(centres_a), mesh.shape[0], -1)
             q_z = states_z.q.reshape(len(centres_a), mesh.shape[0], cost_z.shape[-1], -1)
             flat = cost_z.reshape(len(centres_a), -1)

@@ -43,6 +43,17 @@ class Coordinate:
 
 
 @dataclass(frozen=True)
+class Unchecked:
+    """Branches before their check: configurations ``(S, K, n)``, which exist within the limits
+    ``(S, K)``, and each row's tip pose ``(S, 3, 3)``, ``(S, 3)``."""
+
+    q: FloatArray
+    exists: np.ndarray
+    rot: FloatArray
+    pos: FloatArray
+
+
+@dataclass(frozen=True)
 class States:
     """Branches of a batch of coordinate values: configurations ``(S, K, n)`` [rad], which
     exist and lie within the limits ``(S, K)``, which also keep d0 ``(S, K)``, and the
@@ -143,6 +154,18 @@ class SelfMotion:
         Joints are mapped to their representative nearest ``reference`` ``(n,)`` (or
         ``(S, n)``); coordinates outside a locked joint's limits give no branch.
         """
+        found = self.unchecked(target, s, reference, warm)
+        return self.confirm(found, np.ones(found.exists.shape, bool))
+
+    def unchecked(
+        self,
+        target: FloatArray,
+        s: FloatArray,
+        reference: FloatArray,
+        warm: FloatArray | None = None,
+    ) -> Unchecked:
+        """As :meth:`states`, before the forward-kinematics check and the clearances (a
+        caller that needs only some branches confirms those, :meth:`confirm`)."""
         s = np.asarray(s, dtype=float).reshape(-1, self.redundancy)
         count = s.shape[0]
         rot_d = quaternion_to_matrix(np.asarray(target[3:], float))
@@ -158,13 +181,21 @@ class SelfMotion:
             column = 1
         pos = np.broadcast_to(np.asarray(target[:3], float), (count, 3))
         values = s[:, column:]
-        q, exact = self.solver.branches(rot, pos, values, warm)
+        q, exists = self.solver.branches(rot, pos, values, warm, check=False)
         q, inside = self.representatives(q, reference)
-        exact &= inside
+        exists &= inside
         for k, coord in enumerate(self.coordinates):
             if coord.joint is not None and not coord.periodic:
-                exact &= ((s[:, k] >= coord.lower) & (s[:, k] <= coord.upper))[:, None]
-        return self._with_clearance(q, exact)
+                exists &= ((s[:, k] >= coord.lower) & (s[:, k] <= coord.upper))[:, None]
+        return Unchecked(q, exists, np.asarray(rot), pos)
+
+    def confirm(self, found: Unchecked, which: np.ndarray) -> States:
+        """:class:`States` of ``found``, checked where ``which`` ``(S, K)`` (elsewhere marked
+        not exact): the FK check of each branch, then the clearances of the exact ones."""
+        exact = found.exists & which
+        rows, cols = np.nonzero(exact)
+        exact[rows, cols] = self.solver.exact(found.q[rows, cols], found.rot[rows], found.pos[rows])
+        return self._with_clearance(found.q, exact)
 
     def representatives(
         self, q: FloatArray, reference: FloatArray

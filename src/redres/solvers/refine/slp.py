@@ -42,9 +42,14 @@ _STATIONARY = 1e-9
 _HALVINGS = 4
 _CUT_ROUNDS = 1
 """Rounds of added violated rows (every row is in the first: lazy rows only cost LPs here)."""
-_LP_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
-_LP_METHOD = "highs-ds"
-"""Dual simplex: on these LPs (few active rows per pose) faster than interior point."""
+_LP_OPTIONS = {
+    "primal_feasibility_tolerance": 1e-10,
+    "dual_feasibility_tolerance": 1e-10,
+    "presolve": False,
+}
+_LP_METHOD = "highs-ipm"
+"""Interior point (with HiGHS's crossover to a vertex), presolve off: on ur5-seam's first LP
+(12,661 rows, 1,080 columns) 0.87 s against 1.7-2.7 s for the simplex variants."""
 
 
 _TRACE = False
