@@ -159,14 +159,14 @@ def test_compare_on_a_spatial_arm_reverifies_and_keeps_refusals(tmp_path: Path) 
 
     text = builtin_text("panda-circle").replace("steps = 72 ", "steps = 6\nstep_deg = 5 ", 1)
     short = parse_scenario(text, source="<short panda>")
-    rows = compare_methods(short, ["gradient_projection", "self_motion"], tmp_path)
+    rows = compare_methods(short, ["gradient_projection", "reduced_pattern_search"], tmp_path)
     gpm, refused = rows
     assert gpm.success and gpm.verified and gpm.poses_met == 6, gpm.reason
     assert gpm.min_clearance_m is not None
     assert gpm.min_clearance_m >= short.clearance.min_distance
     assert not refused.success and refused.status == "error"
     assert "cannot handle a spatial (URDF) arm" in refused.reason
-    assert "self_motion" in format_table(rows)
+    assert "reduced_pattern_search" in format_table(rows)
     # Rows are re-verified with the spatial verifier: a tampered file fails it.
     trajectory = read_trajectory(tmp_path / "gradient_projection" / "trajectory.csv")
     assert verify_trajectory(short, trajectory, check_box=False).ok

@@ -44,7 +44,7 @@ from redres.strategy import StepOutcome, describe_step
 
 _TUBE_FACTOR = 4
 """Spacing ratio between tube levels."""
-_TUBE_GAIN = 1e-4
+_TUBE_GAIN = 1e-3
 """[rad]: a tube level that lowers the total by less ends the exact-tracking zoom (the
 refinement inside the tolerance follows, so finer exact-tracking digits would not change the
 result, only the reported exact-tracking optimum)."""
@@ -77,6 +77,7 @@ def solve_global_path(
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, motion.redundancy)
     t0 = time.perf_counter()
     layers, feasible = sample_layers(problem, motion, options, grid, q0, settings.seed)
+    calls_after_sampling = motion.ik_calls
     sampling_s = time.perf_counter() - t0
     box = problem.step_bounds if options.use_step_box else None
     cost = EdgeCost(problem.norm, motion.wrapping, box)
@@ -134,7 +135,9 @@ def solve_global_path(
         "tubes": tube_s,
         "refinement": time.perf_counter() - t0,
     }
-    return _result(problem, options, q0, trajectory, path.reached, info, start_time)
+    # IK solves: the sampled layers (perhaps in other processes) and the tubes (here).
+    evaluations = grid.shape[0] * problem.n_poses + motion.ik_calls - calls_after_sampling
+    return _result(problem, options, q0, trajectory, path.reached, info, start_time, evaluations)
 
 
 def _total(problem: SpatialProblem, q0: FloatArray, trajectory: FloatArray) -> float:
@@ -196,6 +199,7 @@ def _result(
     reached: int,
     info: dict[str, Any],
     start_time: float,
+    evaluations: int,
 ) -> Result:
     full = np.vstack([q0, trajectory.reshape(-1, problem.n_joints)])
     share = (time.perf_counter() - start_time) / max(problem.n_poses, 1)
@@ -222,7 +226,7 @@ def _result(
         message=message,
         n_poses=problem.n_poses,
         failed_pose=failed,
-        function_evaluations=0,
+        function_evaluations=evaluations,
         wall_time_s=time.perf_counter() - start_time,
         info=info,
     )

@@ -112,6 +112,8 @@ class SelfMotion:
                 lo, hi = -np.pi, np.pi
             coords.append(Coordinate(chain.joint_names[j], j, lo, hi, periodic))
         self.coordinates = tuple(coords)
+        self.ik_calls = 0
+        """IK solves (one per coordinate sample, all branches) this object has made."""
         limits = chain.limits
         revolute = np.array([t == "revolute" for t in chain.joint_types])
         self._revolute = revolute
@@ -168,6 +170,7 @@ class SelfMotion:
         caller that needs only some branches confirms those, :meth:`confirm`)."""
         s = np.asarray(s, dtype=float).reshape(-1, self.redundancy)
         count = s.shape[0]
+        self.ik_calls += count
         rot_d = quaternion_to_matrix(np.asarray(target[3:], float))
         rot = np.broadcast_to(rot_d, (count, 3, 3))
         column = 0

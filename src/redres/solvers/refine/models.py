@@ -45,7 +45,7 @@ CLEARANCE_MARGIN = 1e-6
 """[m] kept above d0 by the model: at a vertex with the clearance active the LP lands on d0
 exactly and the true (curved) clearance would fall just below it."""
 RHO = covering_cosine(DIRECTIONS)
-"""Polytope radius as a fraction of the ball's (≈ 0.97 with 64 directions)."""
+"""Polytope radius as a fraction of the ball's (0.9435 with 64 directions)."""
 
 
 class PlanarPoseModel:

@@ -40,6 +40,10 @@ _MIN_RADIUS = 1e-9
 _STATIONARY = 1e-9
 """Predicted decrease [rad] below which the path counts as stationary."""
 _HALVINGS = 4
+_CONVERGED = 1e-4
+_WINDOW = 4
+"""The refinement stops once the last ``_WINDOW`` programmes gained less than ``_CONVERGED``
+[rad] together: the tail of a trust-region SLP creeps, each LP costing ~0.1-1 s on 90 poses."""
 _CUT_ROUNDS = 1
 """Rounds of added violated rows (every row is in the first: lazy rows only cost LPs here)."""
 _LP_OPTIONS = {
@@ -119,9 +123,13 @@ def refine_path(
         return Refinement(path, total, total, 0, 0, "start not feasible: returned unchanged")
     radius, programs, accepted = _RADIUS0, 0, 0
     message = f"{iterations} linear programmes"
+    history = [total]
     while programs < iterations:
         if _TRACE:
             print(programs, total, radius, accepted)
+        if len(history) > _WINDOW and history[-_WINDOW - 1] - total < _CONVERGED:
+            message = f"converged (less than {_CONVERGED:g} rad over {_WINDOW} programmes)"
+            break
         if radius < _MIN_RADIUS:
             message = "trust radius below 1e-9 rad"
             break
@@ -142,6 +150,7 @@ def refine_path(
             radius = radius * 2.0 if ratio > 0.75 else radius / 2.0 if ratio < 0.25 else radius
         else:
             radius /= 4.0
+        history.append(total)
     return Refinement(path, start_total, total, programs, accepted, message)
 
 
