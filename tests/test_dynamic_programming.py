@@ -179,14 +179,18 @@ def test_paper_circle_from_the_files(tmp_path: Path, paper_scenario: redres.Scen
         trajectory = read_trajectory(out / "trajectory.csv")
         check = redres.verify_trajectory(paper_scenario, trajectory, check_box=False)
         assert check.ok, check.failures
-        assert check.max_position_error_m < 1e-12
+        if method == "self_motion":  # dynamic_programming's result uses the tolerance band
+            assert check.max_position_error_m < 1e-12
         totals[method] = float(np.sum(np.abs(np.diff(trajectory, axis=0))))
     assert totals["dynamic_programming"] <= 12.57
     assert totals["dynamic_programming"] <= totals["self_motion"]
     info = json.loads((tmp_path / "dynamic_programming" / "summary.json").read_text())["info"]
     assert info["total"] == pytest.approx(totals["dynamic_programming"], abs=1e-9)
-    # Convergence: half the samples refine to the same total.
-    assert abs(info["halved"]["total"] - info["total"]) < 1e-6
+    # The refinement inside the tolerance never ends above the exact-tracking optimum.
+    assert info["total"] <= info["exact_tracking_total"]
+    assert info["refinement_gain"] == pytest.approx(info["exact_tracking_total"] - info["total"])
+    # Convergence: half the samples refine to the same exact-tracking total.
+    assert abs(info["halved"]["total"] - info["exact_tracking_total"]) < 1e-6
 
 
 @pytest.mark.parametrize("norm", ["2", '"inf"'])
