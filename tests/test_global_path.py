@@ -199,3 +199,17 @@ def test_parallel_layers_give_the_same_bytes() -> None:
     serial = redres.resolve(problem, "dynamic_programming", options)
     parallel = redres.resolve(problem, "dynamic_programming", {**options, "workers": 2})
     assert serial.trajectory.tobytes() == parallel.trajectory.tobytes()
+
+
+def test_dask_layers_give_the_same_bytes() -> None:
+    distributed = pytest.importorskip("distributed")
+    _, problem = _truncated("ur5-seam", 5)
+    options = {"samples": 40, "refine_iterations": 3}
+    serial = redres.resolve(problem, "dynamic_programming", options)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        remote = redres.resolve(
+            problem, "dynamic_programming", {**options, "scheduler": cluster.scheduler_address}
+        )
+    assert serial.trajectory.tobytes() == remote.trajectory.tobytes()
