@@ -38,6 +38,11 @@ class SelfMotionOptions:
     At each pose the step cost ‖q − q_prev‖ is minimised over the whole self-motion manifold:
     both elbow branches and the full range of the redundant joints.
 
+    On URDF arms (:mod:`redres.spatial.self_motion`) ``samples`` (per turn of each redundant
+    coordinate), ``candidates``, ``zoom_points``, ``tolerance``, ``use_step_box``,
+    ``locked_joints`` and ``ik_backend`` apply; ``window``, ``random_samples``,
+    ``max_evaluations`` and ``tie_break`` are planar only.
+
     Attributes:
         samples: r = 1: grid points over the redundant joint's range (one turn, or its bounds),
             so the spacing is 2π/samples [rad] (720: 0.5°). The grid contains q_prev's own
@@ -95,6 +100,12 @@ class SelfMotionOptions:
 @dataclass(frozen=True)
 class DynamicProgrammingOptions:
     """Settings of the global optimum over the whole path (``dynamic_programming``).
+
+    On URDF arms (:mod:`redres.spatial.global_path`) ``samples``, ``band_deg``,
+    ``refine_levels`` (exact-tracking tube levels), ``refine_width`` (tube half-width in
+    spacings), ``tolerance``, ``use_step_box``, ``refine``, ``refine_iterations``,
+    ``locked_joints``, ``ik_backend``, ``workers`` and ``scheduler`` apply; ``lp_iterations``,
+    ``refine_factor``, ``check_halved`` and ``sequential_seed`` are planar only.
 
     Attributes:
         samples: grid points per turn of each sampled joint (spacing 2π/samples [rad]). With
