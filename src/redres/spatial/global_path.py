@@ -170,9 +170,12 @@ def _tubes(
             s = coords[i] + mesh * h
             states = motion.states(problem.targets[i], s, trajectory[i])
             k = states.q.shape[1]
-            layers.append(states.q.reshape(-1, problem.n_joints))
-            feasible.append(states.feasible.reshape(-1))
-            samples.append(np.repeat(s, k, axis=0))
+            # Only feasible states enter the dense search (the others could never be chosen);
+            # their order is kept, so ties resolve as over the whole layer.
+            keep = np.nonzero(states.feasible.reshape(-1))[0]
+            layers.append(states.q.reshape(-1, problem.n_joints)[keep])
+            feasible.append(np.ones(keep.size, bool))
+            samples.append(np.repeat(s, k, axis=0)[keep])
         path = dense_path(q0, layers, feasible, cost)
         h = h / _TUBE_FACTOR
         if path.reached < problem.n_poses:
