@@ -42,7 +42,7 @@ _STATIONARY = 1e-9
 _HALVINGS = 4
 _CONVERGED = 1e-4
 _WINDOW = 4
-"""The refinement stops once the last ``_WINDOW`` programmes gained less than ``_CONVERGED``
+"""The refinement stops once its last ``_WINDOW`` accepted steps gained less than ``_CONVERGED``
 [rad] together: the tail of a trust-region SLP creeps, each LP costing ~0.1-1 s on 90 poses."""
 _CUT_ROUNDS = 1
 """Rounds of added violated rows (every row is in the first: lazy rows only cost LPs here)."""
@@ -128,7 +128,7 @@ def refine_path(
         if _TRACE:
             print(programs, total, radius, accepted)
         if len(history) > _WINDOW and history[-_WINDOW - 1] - total < _CONVERGED:
-            message = f"converged (less than {_CONVERGED:g} rad over {_WINDOW} programmes)"
+            message = f"converged (less than {_CONVERGED:g} rad over {_WINDOW} accepted steps)"
             break
         if radius < _MIN_RADIUS:
             message = "trust radius below 1e-9 rad"
@@ -147,10 +147,10 @@ def refine_path(
             ratio = (total - new_total) / max(total - predicted, 1e-300)
             path, total = candidate, new_total
             accepted += 1
+            history.append(total)
             radius = radius * 2.0 if ratio > 0.75 else radius / 2.0 if ratio < 0.25 else radius
         else:
             radius /= 4.0
-        history.append(total)
     return Refinement(path, start_total, total, programs, accepted, message)
 
 
