@@ -213,3 +213,14 @@ def test_dask_layers_give_the_same_bytes() -> None:
             problem, "dynamic_programming", {**options, "scheduler": cluster.scheduler_address}
         )
     assert serial.trajectory.tobytes() == remote.trajectory.tobytes()
+
+
+@pytest.mark.parametrize("method", ["self_motion", "dynamic_programming"])
+def test_urdf_methods_keep_the_step_box_when_asked(method: str) -> None:
+    scenario, problem = _truncated("panda-circle", 6)
+    assert problem.step_bounds is not None
+    result = redres.resolve(problem, method, {"use_step_box": True, "samples": 90})
+    assert result.success, result.message
+    steps = np.abs(np.diff(result.trajectory, axis=0))
+    assert np.all(steps <= problem.step_bounds)
+    assert verify_spatial_trajectory(scenario, result.trajectory, check_box=True).ok
