@@ -224,3 +224,13 @@ def test_urdf_methods_keep_the_step_box_when_asked(method: str) -> None:
     steps = np.abs(np.diff(result.trajectory, axis=0))
     assert np.all(steps <= problem.step_bounds)
     assert verify_spatial_trajectory(scenario, result.trajectory, check_box=True).ok
+
+
+def test_the_numeric_fallback_runs_end_to_end_and_says_so() -> None:
+    scenario, problem = _truncated("ur5-seam", 3)
+    result = redres.resolve(
+        problem, "dynamic_programming", {"samples": 24, "ik_backend": "numeric"}
+    )
+    assert result.success, result.message
+    assert result.info["ik"] == "numeric"
+    assert verify_spatial_trajectory(scenario, result.trajectory, check_box=False).ok
