@@ -56,9 +56,6 @@ _LP_METHOD = "highs-ipm"
 (12,661 rows, 1,080 columns) 0.87 s against 1.7-2.7 s for the simplex variants."""
 
 
-_TRACE = False
-
-
 class PoseModel(Protocol):
     """What the refinement needs of each pose of a problem."""
 
@@ -125,8 +122,6 @@ def refine_path(
     message = f"{iterations} linear programmes"
     history = [total]
     while programs < iterations:
-        if _TRACE:
-            print(programs, total, radius, accepted)
         if len(history) > _WINDOW and history[-_WINDOW - 1] - total < _CONVERGED:
             message = f"converged (less than {_CONVERGED:g} rad over {_WINDOW} accepted steps)"
             break
