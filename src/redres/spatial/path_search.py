@@ -27,6 +27,8 @@ import numpy as np
 from redres.problem import Norm, step_norm
 from redres.robots.base import FloatArray
 
+_TWO_PI = 2.0 * np.pi
+
 
 @dataclass(frozen=True)
 class EdgeCost:
@@ -39,9 +41,12 @@ class EdgeCost:
     def steps(self, dq: FloatArray) -> FloatArray:
         if not np.any(self.wrapping):
             return dq
+        # d - 2π·rint(d/2π) lies in [-π, π]; rint is several times cheaper than a float modulo,
+        # which took most of the banded search's time.
         columns = np.nonzero(self.wrapping)[0]
         out = np.array(dq, dtype=float)
-        out[..., columns] = (out[..., columns] + np.pi) % (2.0 * np.pi) - np.pi
+        part = out[..., columns]
+        out[..., columns] = part - _TWO_PI * np.rint(part * (1.0 / _TWO_PI))
         return out
 
     def __call__(self, dq: FloatArray) -> FloatArray:
