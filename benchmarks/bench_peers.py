@@ -58,11 +58,19 @@ def _row(
     }
 
 
+def build_problem(scenario: Any) -> Any:
+    """The scenario's problem (redres imported when a benchmark runs, not at import)."""
+    import redres
+
+    return redres.build_problem(scenario)
+
+
 def bench_redres(scenario: Any, method: str, repeats: int) -> dict[str, Any]:
     import redres
-    from redres.spatial.running import spatial_problem
+    from redres.methods import check_method_kind
 
-    problem = spatial_problem(scenario, method)
+    check_method_kind(method, scenario.kind)
+    problem = redres.build_problem(scenario)
     redres.resolve(problem, method)  # warm-up: lazy imports, pinocchio model
     times, cpu, result = [], [], None
     for _ in range(repeats):
@@ -70,8 +78,8 @@ def bench_redres(scenario: Any, method: str, repeats: int) -> dict[str, Any]:
         result = redres.resolve(problem, method)
         times.append(time.perf_counter() - start)
         cpu.append(time.process_time() - cpu_start)
-    assert result is not None
-    uses_box = redres.methods.get_method(method).uses_step_box
+    assert result is not None and result.plan is not None
+    uses_box = result.plan.imposes_step_box
     return _row(
         f"redres {method}",
         scenario,
@@ -91,9 +99,7 @@ def bench_drake(scenario: Any, repeats: int) -> dict[str, Any]:
         return {"method": "Drake IK + SNOPT", "skipped": "drake not installed (redres[bench])"}
     from peers import DrakeIk
 
-    from redres.spatial.running import spatial_problem
-
-    problem = spatial_problem(scenario, "slsqp")
+    problem = build_problem(scenario)
     try:
         drake = DrakeIk(problem, scenario.robot.urdf_path, scenario.robot.base_link)
     except NotImplementedError as error:
@@ -124,9 +130,7 @@ def bench_rtb(scenario: Any, repeats: int) -> dict[str, Any]:
         return {"method": name, "skipped": "roboticstoolbox-python not installed (redres[bench])"}
     from peers import rtb_ik_lm
 
-    from redres.spatial.running import spatial_problem
-
-    problem = spatial_problem(scenario, "slsqp")
+    problem = build_problem(scenario)
     rtb_ik_lm(problem, scenario.robot.urdf_path, scenario.robot.base_link)  # warm-up
     times, trajectory, solved = [], None, 0
     for _ in range(repeats):

@@ -38,5 +38,6 @@ FAST_SELF_MOTION = Extra(
     "fast", "numba", required=False, purpose="compiles the self-motion sampling and Viterbi"
 )
 GA = Extra("ga", "pymoo", required=True, purpose="runs the genetic algorithm")
+IK = Extra("ik", "eaik", required=False, purpose="every analytic IK branch of a URDF arm")
 URDF = Extra("urdf", "yourdfpy", required=True, purpose="loads URDF robots")
 """What every spatial scenario needs, whichever method solves it."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from redres.errors import MissingExtraError, UnknownNameError, UnsupportedRobotError
@@ -69,6 +69,8 @@ class Method:
         extras: the optional dependencies it uses (required or only faster with them).
         step_box: whether it imposes the per-step box for given options (:func:`always`,
             :func:`never`, :func:`when_asked`); the verifier checks the box exactly then.
+        kind_runs: an entry point per kind where a kind needs its own (the same method name,
+            the same meaning, other mathematics: ``self_motion`` on a URDF arm).
     """
 
     name: str
@@ -78,6 +80,12 @@ class Method:
     kinds: frozenset[str] = frozenset({"planar"})
     extras: tuple[Extra, ...] = ()
     step_box: StepBoxRule = always
+    kind_runs: Mapping[str, Callable[[Any, Any, RunSettings], Result]] = field(default_factory=dict)
+
+    def runner_for(self, kind: str) -> Callable[[Any, Any, RunSettings], Result]:
+        """The entry point for problems of ``kind``: its own where the method registered one
+        (``kind_runs``), else ``run``."""
+        return self.kind_runs.get(kind, self.run)
 
     def imposes_step_box(self, options: Any) -> bool:
         """Whether a run with ``options`` (the options dataclass) imposes the per-step box."""
@@ -225,7 +233,7 @@ def resolve(
         )
     check_method_kind(plan.method, problem.kind)
     settings = RunSettings(plan.seed, plan.keep_going, on_step)
-    result = spec.run(problem, plan.options, settings)
+    result = spec.runner_for(problem.kind)(problem, plan.options, settings)
     return dataclasses.replace(result, plan=plan)
 
 

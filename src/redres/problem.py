@@ -20,7 +20,7 @@ from __future__ import annotations
 import dataclasses
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar, cast
+from typing import Any, ClassVar, Literal, cast
 
 import numpy as np
 
@@ -65,6 +65,9 @@ class Problem(ABC):
     """
 
     kind: ClassVar[str]
+    tolerance_region: ClassVar[Literal["box", "balls"]] = "box"
+    """The shape of a pose's tolerance set: a box on the task components (``tolerance``), or a
+    ball on the position and one on the orientation (the spatial kind's)."""
     serial_chain_packable: ClassVar[bool] = False
     """Its robot is a serial chain the compiled serial-chain evaluation can pack
     (:mod:`redres.solvers.pattern_search.serial_kernel` checks the obstacles and the numbers)."""

@@ -41,10 +41,8 @@ def verify_planar_trajectory(
     Args:
         scenario: the scenario the trajectory claims to solve.
         trajectory: joint rows [rad].
-        check_box: check every step against the scenario's ``step_bounds_deg``. Methods that
-            do not impose the box (``redres.methods.get_method(name).uses_step_box`` false:
-            gradient_projection, self_motion, ...) are checked with ``False``;
-            :func:`verify_result` picks it from the result's method.
+        check_box: check every step against the scenario's ``step_bounds_deg`` (the run's
+            :class:`~redres.plan.RunPlan` says whether its method imposed it).
         expect_complete: fail if fewer than ``scenario.n_poses`` poses are present.
     """
     traj = np.asarray(trajectory, dtype=float)

@@ -26,7 +26,7 @@ and :meth:`SpatialProblem.clearance_jacobian`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 
@@ -43,6 +43,7 @@ from redres.spatial.rotations import (
     rotation_angle,
 )
 from redres.spatial.scenario import SpatialScenario
+from redres.spatial.tool import with_tool
 from redres.spatial.urdf import load_chain
 
 
@@ -69,6 +70,7 @@ class SpatialProblem(Problem):
     """
 
     kind: ClassVar[str] = "urdf"
+    tolerance_region: ClassVar[Literal["box", "balls"]] = "balls"
     serial_chain_packable: ClassVar[bool] = True
     loads_compiled_code: ClassVar[bool] = True  # pinocchio, the compiled serial evaluation
     robot: Robot
@@ -292,7 +294,7 @@ def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
     and radius.
     """
     spec = scenario.robot
-    chain = load_chain(spec.urdf_path, spec.base_link, spec.tip_link)
+    chain = with_tool(load_chain(spec.urdf_path, spec.base_link, spec.tip_link), spec.tool)
     starts, ends = chain.link_segments()
     clearance = scenario.clearance
     links: list[int] = []

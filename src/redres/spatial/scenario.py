@@ -31,6 +31,8 @@ class UrdfRobotSpec:
             ``package = ...``; with the value, for copies of the scenario.
         package_dirs: folders where ``package://`` mesh URIs are looked up (absolute).
         srdf: SRDF file whose ``<disable_collisions>`` pairs self-collision skips ("" none).
+        tool: a tool on the tip link ``(x, y, z, roll, pitch, yaw)`` [m, rad]
+            (:mod:`redres.spatial.tool`); empty: none.
     """
 
     urdf_path: str
@@ -43,6 +45,7 @@ class UrdfRobotSpec:
     kind: str = "urdf"
     package_dirs: tuple[str, ...] = ()
     srdf: str = ""
+    tool: tuple[float, ...] = ()
 
     @property
     def n_joints(self) -> int:

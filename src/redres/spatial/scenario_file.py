@@ -111,8 +111,18 @@ def _urdf_path(table: Table, folder: Path) -> tuple[Path, tuple[str, str]]:
 
 def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
     table.reject_unknown(
-        ("kind", "file", "package", "base_link", "tip_link", "initial_joints")
-        + ("package_dirs", "srdf")
+        (
+            "kind",
+            "file",
+            "package",
+            "base_link",
+            "tip_link",
+            "initial_joints",
+            "tool_xyz",
+            "tool_rpy_deg",
+            "package_dirs",
+            "srdf",
+        )
     )
     path, source_key = _urdf_path(table, folder)
     package_dirs, srdf = robot_paths(table, folder)
@@ -145,7 +155,17 @@ def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
         source_key=source_key,
         package_dirs=package_dirs,
         srdf=srdf,
+        tool=_tool(table),
     )
+
+
+def _tool(table: Table) -> tuple[float, ...]:
+    """``tool_xyz`` [m] and ``tool_rpy_deg`` [deg] as ``(x, y, z, r, p, y)`` [m, rad]."""
+    if not table.has("tool_xyz") and not table.has("tool_rpy_deg"):
+        return ()
+    xyz = table.numbers("tool_xyz", [0.0, 0.0, 0.0], length=3)
+    rpy = table.numbers("tool_rpy_deg", [0.0, 0.0, 0.0], length=3)
+    return tuple(float(v) for v in xyz) + tuple(math.radians(v) for v in rpy)
 
 
 def _quaternion(table: Table, name: str, default: object = None) -> np.ndarray:

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from redres.extras import FAST_SELF_MOTION
+from redres.extras import FAST_SELF_MOTION, IK
 from redres.memory import dynamic_programming_bytes, require_memory
 from redres.methods import Method, RunSettings, register, when_asked
 from redres.planar.problem import PlanarProblem
@@ -89,6 +89,8 @@ def run_dynamic_programming(
         info["halved"]["grid_total"] = halved.grid_total
     elif options.check_halved:
         info["halved"] = "same grid: too few samples per joint to halve"
+    if options.refine and path.unreachable_pose is None:
+        path = _refined(problem, path, options, info)
     records = _records(problem, path, options, (time.perf_counter() - start) / problem.n_poses)
     failed = next((r.pose for r in records if not r.met), None)
     status = Status.SUCCESS if failed is None else Status.INFEASIBLE
@@ -105,6 +107,27 @@ def run_dynamic_programming(
         wall_time_s=time.perf_counter() - start,
         info=info,
     )
+
+
+def _refined(
+    problem: PlanarProblem,
+    path: PathOutcome,
+    options: DynamicProgrammingOptions,
+    info: dict[str, Any],
+) -> PathOutcome:
+    """The exact-tracking optimum refined inside the pose tolerance (:mod:`redres.solvers.refine`);
+    ``info`` keeps the exact-tracking total and the gain."""
+    from redres.solvers.refine import refine_within_tolerance
+
+    refined = refine_within_tolerance(
+        problem, path.trajectory[1:], options.refine_iterations, options.use_step_box
+    )
+    info["exact_tracking_total"] = path.total
+    info["refinement"] = refined.summary()
+    info["refinement_gain"] = path.total - refined.total
+    info["total"] = refined.total
+    trajectory = np.vstack([path.trajectory[:1], refined.trajectory])
+    return dataclasses.replace(path, trajectory=trajectory, total=refined.total)
 
 
 def _sequential_seed(
@@ -198,14 +221,35 @@ def _failure(records: list[StepRecord], failed: int) -> str:
     return f"pose {failed}: {record.message}"
 
 
+def _run_spatial_self_motion(
+    problem: Any, options: SelfMotionOptions, settings: RunSettings
+) -> Result:
+    """``self_motion`` on a URDF arm (imported on first use: the spatial modules and their
+    extras load only with a spatial run)."""
+    from redres.spatial.self_motion_method import run_spatial_self_motion
+
+    return run_spatial_self_motion(problem, options, settings)
+
+
+def _run_spatial_dynamic_programming(
+    problem: Any, options: DynamicProgrammingOptions, settings: RunSettings
+) -> Result:
+    """``dynamic_programming`` on a URDF arm (imported on first use, as above)."""
+    from redres.spatial.self_motion_method import run_spatial_dynamic_programming
+
+    return run_spatial_dynamic_programming(problem, options, settings)
+
+
 register(
     Method(
         "self_motion",
         SelfMotionOptions,
         run_self_motion,
         "exact sequential optimum: per pose, the best configuration of the whole self-motion",
-        extras=(FAST_SELF_MOTION,),
+        kinds=frozenset({"planar", "urdf"}),
+        extras=(FAST_SELF_MOTION, IK),
         step_box=when_asked,
+        kind_runs={"urdf": _run_spatial_self_motion},
     )
 )
 register(
@@ -214,7 +258,9 @@ register(
         DynamicProgrammingOptions,
         run_dynamic_programming,
         "global optimum of the total joint motion: graph search over self-motion samples",
-        extras=(FAST_SELF_MOTION,),
+        kinds=frozenset({"planar", "urdf"}),
+        extras=(FAST_SELF_MOTION, IK),
         step_box=when_asked,
+        kind_runs={"urdf": _run_spatial_dynamic_programming},
     )
 )
