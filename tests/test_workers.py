@@ -90,6 +90,12 @@ def test_stopping_early_ends_the_running_workers() -> None:
     assert ours  # the pool's workers, running the 60 s jobs
     start = time.monotonic()
     jobs.close()  # what Ctrl-C does to the loop over the jobs
-    assert time.monotonic() - start < 10.0  # not the 60 s the running job would take
-    alive = [p for p in multiprocessing.active_children() if p.is_alive() and p.pid in ours]
-    assert not alive
+
+    def alive() -> list[int]:
+        return [p.pid for p in multiprocessing.active_children() if p.pid in ours]
+
+    while alive() and time.monotonic() - start < 10.0:  # a loaded machine reaps them late
+        time.sleep(0.05)
+    # Not the 60 s the running jobs would take: the workers were ended, not waited for.
+    assert time.monotonic() - start < 10.0
+    assert not alive()

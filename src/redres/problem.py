@@ -170,11 +170,6 @@ class Problem(ABC):
             return ""
         return names[int(np.argmin(values - self.clearance_floors))]
 
-    def self_motion(self) -> Any | None:
-        """The parametrisation of the arm's self-motion, where the kind provides one
-        (``None``: methods that need it refuse the problem)."""
-        return None
-
     def first_poses(self, count: int) -> Problem:
         """The same problem over its first ``count`` poses only."""
         # Every concrete problem is a frozen dataclass (module docstring).
