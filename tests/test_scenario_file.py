@@ -30,7 +30,9 @@ def test_paper_circle_is_the_table_in_the_notes(paper_scenario) -> None:
     )
     assert s.tolerance.position == 0.001
     assert s.tolerance.orientation == pytest.approx(math.radians(0.1))
-    assert s.obstacles == (redres.planar.obstacles.CircleObstacle((0.2, 0.0), 0.03, "obstacle 1"),)
+    assert s.obstacles == (
+        redres.planar.obstacles.CircleObstacle((0.2, 0.0), 0.03, "obstacles[0]"),
+    )
     assert s.clearance.min_distance == 0.015
     assert s.clearance.control_points == ((2, 0.5), (3, 0.5))
     assert s.solver.method == "pattern_search"

@@ -97,7 +97,7 @@ def get_kind(name: str) -> RobotKind:
         module, extras, _ = KIND_MODULES[name]
         for extra in extras:
             if extra.required and not extra.installed:
-                raise MissingExtraError(extra.package, extra.name, f"{name} robots")
+                raise MissingExtraError(extra.package, extra.name, f"a {KIND_MODULES[name][2]} arm")
         importlib.import_module(module)
     return KINDS[name]
 

@@ -47,7 +47,7 @@ BAR_FORMAT = "{desc} {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} eta {remainin
 ``paper-circle pattern_search  50%|######      | 60/120 eta 00:06, Σ|Δq| 6.420 rad``."""
 MAX_DESCRIPTION = 28
 """Longer descriptions are cut to this many characters (ending in "…")."""
-COMPILING = "compiling kernels (first run only, about 30 s)"
+COMPILING = "compiling kernels (first run only, 10-30 s)"
 """What the bar says while numba compiles a kernel."""
 
 

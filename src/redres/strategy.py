@@ -196,6 +196,8 @@ def _bounds_reason(step: StepProblem, q: FloatArray) -> str:
     return "outside the per-step box"
 
 
+START_HINT_TOLERANCES = 10.0
+"""An unmet pose 1 names the start's distance when it exceeds this many position tolerances."""
 ACTIVE_CLEARANCE_M = 1e-4
 """A clearance within this of its d0 [m] is named as what holds an unmet pose back."""
 
@@ -240,7 +242,9 @@ def why_unmet(
     if not step.in_bounds(q):
         reasons.append(_bounds_reason(step, q))
     start = _start_distance(step)
-    if start > position_tolerance:  # first: at pose 1 it is the likely cause of the others
+    # First when far (ten tolerances): at pose 1 it is then the likely cause of the others; a
+    # start a few tolerances off (paper-circle's is 2.6 mm) is no reason to look there.
+    if start > START_HINT_TOLERANCES * position_tolerance:
         reasons.insert(
             0,
             f"the initial joints put the tool {start:.3g} m from pose 1; `redres ik` finds a start",

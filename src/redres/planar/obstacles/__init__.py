@@ -23,7 +23,7 @@ def parse_obstacle(table: Table, index: int) -> PlanarObstacle:
     kind = table.string("kind", tuple(SHAPES), default=CircleObstacle.kind)
     shape = SHAPES[kind]
     table.reject_unknown(("kind", "name", *shape.keys()))
-    name = table.string("name", default=f"obstacle {index + 1}")
+    name = table.string("name", default=f"obstacles[{index}]")  # its key, as errors say
     return shape.from_table(table, name)
 
 

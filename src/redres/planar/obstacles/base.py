@@ -26,7 +26,7 @@ class PlanarObstacle(ABC):
 
     Attributes:
         kind: the shape's name, as ``[[obstacles]] kind = ...`` writes it.
-        name: the obstacle's name in messages ("obstacle 1" unless the file names it).
+        name: the obstacle's name in messages (its key, "obstacles[0]", unless the file names it).
     """
 
     kind: ClassVar[str]
