@@ -300,3 +300,16 @@ def test_the_animation_says_what_its_clearance_is_measured_on(run_dir: Path) -> 
     title = figure.axes[0].get_title()
     assert title.startswith("paper-circle: pose 3 / 10, clearance ")
     assert title.endswith(f"(control points; whole links {geo.link_clearance[3] * 1e3:.1f} mm)")
+
+
+def test_clearance_legends_sit_beside_their_panels(run_dir: Path) -> None:
+    figure = clearance_figure(load_geometry(run_dir))
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    legends = [ax.get_legend() for ax in figure.axes if ax.get_legend() is not None]
+    assert len(legends) == 3
+    for ax in figure.axes:
+        legend = ax.get_legend()
+        if legend is not None:  # a legend over the panel hides its data (a new user saw it)
+            assert not legend.get_window_extent(renderer).overlaps(ax.get_window_extent(renderer))
+            assert legend.get_window_extent(renderer).x1 <= figure.bbox.x1  # and stays on the page

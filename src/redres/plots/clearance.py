@@ -32,6 +32,10 @@ WHOLE_LINKS = "#636363"
 """The whole links' clearance when only control points are kept (grey, dashed)."""
 
 
+BESIDE = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "fontsize": 8, "borderaxespad": 0.0}
+"""Legends to the right of their panel: inside it they covered the error dips and the d0 band."""
+
+
 def clearance_figure(geo: RunGeometry) -> Figure:
     """Clearance against d0 and pose errors against the tolerance (three panels)."""
     figure = new_figure(*FIGSIZE_IN, style.DPI)
@@ -54,7 +58,7 @@ def clearance_figure(geo: RunGeometry) -> Figure:
     # Zero sits a little above the bottom: an exact method's errors (all 0) stay in sight
     # instead of merging with the axis line.
     pos_ax.set_ylim(-ZERO_ROOM * top, top)
-    pos_ax.legend(loc="center right", fontsize=8, ncol=3)
+    pos_ax.legend(**BESIDE)
     angle = np.degrees(errors[:, -1])
     label = f"|d\u03c6| (max {np.max(angle, initial=0):.3g} deg)"
     rot_ax.plot(poses, angle, color="C2", lw=1.4, label=label, zorder=3, clip_on=False)
@@ -64,7 +68,7 @@ def clearance_figure(geo: RunGeometry) -> Figure:
     rot_ax.set_ylabel("orientation error [deg]")
     top = max(math.degrees(tol.orientation), float(np.max(angle, initial=0))) * 1.15
     rot_ax.set_ylim(-ZERO_ROOM * top, top)
-    rot_ax.legend(loc="center right", fontsize=8, ncol=2)
+    rot_ax.legend(**BESIDE)
     rot_ax.set_xlabel("pose index")
     unmet = np.flatnonzero(geo.unmet()) + 1
     for ax in (clear_ax, pos_ax, rot_ax):
@@ -76,9 +80,9 @@ def clearance_figure(geo: RunGeometry) -> Figure:
     if unmet.size:
         clear_ax.plot([], [], color="red", alpha=0.4, lw=2, label=f"pose not met ({unmet.size})")
     if clear_ax.get_legend_handles_labels()[0]:
-        clear_ax.legend(loc="best", fontsize=8)
+        clear_ax.legend(**BESIDE)
     clear_ax.set_title(geo.title(), fontsize=10)
-    figure.subplots_adjust(left=0.1, right=0.97, top=0.95, bottom=0.07, hspace=0.1)
+    figure.subplots_adjust(left=0.1, right=0.66, top=0.95, bottom=0.07, hspace=0.1)
     return figure
 
 
