@@ -4,6 +4,7 @@ independent verifier; the pose-1 failure that names the start's distance; includ
 from __future__ import annotations
 
 import dataclasses
+import sys
 import tomllib
 from pathlib import Path
 
@@ -13,7 +14,7 @@ import pytest
 from redres.cli import main
 from redres.scenario import Scenario
 from redres.scenario_file import builtin_text, load_scenario, parse_scenario
-from redres.start import start_solutions
+from redres.start import start_search, start_solutions
 from redres.verify import verify_trajectory
 
 
@@ -165,3 +166,116 @@ def test_initial_joints_ik_without_a_solution_is_exit_2(tmp_path: Path, capsys) 
     assert err.count("\n") == 1
     assert "robot.initial_joints: no IK solution of pose 1 meets the tolerance" in err
     assert str(path) in err
+
+
+# -- analytic branches (EAIK) of pose 1 ------------------------------------------------------
+
+
+def _wrapped(q: tuple[float, ...]) -> np.ndarray:
+    return (np.asarray(q) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _no_eaik(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``import eaik`` fails, as without the ``ik`` extra."""
+    monkeypatch.setitem(sys.modules, "eaik", None)
+    monkeypatch.setitem(sys.modules, "eaik.IK_HP", None)
+
+
+@pytest.mark.parametrize("name", ["ur5-seam", "panda-circle"])
+def test_analytic_branches_are_listed_and_checked_by_the_verifier(name: str) -> None:
+    pytest.importorskip("yourdfpy")
+    pytest.importorskip("eaik")
+    scenario = load_scenario(name)
+    seed = scenario.initial_joints()
+    search = start_search(scenario, seed)
+    described = search.candidates.describe()
+    assert described.startswith("analytic branches (EAIK): ") and "numeric starts: 64" in described
+    analytic = [s for s in search.solutions if s.source == "EAIK"]
+    assert len(analytic) == search.candidates.analytic > 0
+    for s in search.solutions:
+        assert verifier_meets(scenario, s.q) == s.meets, s
+    # branches, not neighbours: analytic solutions meeting pose 1 more than 1 rad apart
+    q = np.array([s.q for s in analytic if s.meets])
+    assert np.max(np.abs(q[:, None, :] - q[None, :, :])) > 1.0
+    meeting = [s.distance_rad for s in search.solutions if s.meets]
+    assert meeting == sorted(meeting) and search.solutions[0].meets
+
+
+def test_ur5_seam_analytic_finds_more_than_numeric_alone(monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("yourdfpy")
+    pytest.importorskip("eaik")
+    scenario = load_scenario("ur5-seam")
+    seed = scenario.initial_joints()
+    with_eaik = start_search(scenario, seed)
+    _no_eaik(monkeypatch)
+    numeric = start_search(scenario, seed)
+    assert numeric.candidates.analytic == 0
+    assert numeric.candidates.describe() == "numeric starts: 64 (EAIK not installed (the ik extra))"
+    assert all(s.source == "numeric" for s in numeric.solutions)
+    met_analytic = [s for s in with_eaik.solutions if s.meets]
+    met_numeric = [s for s in numeric.solutions if s.meets]
+    assert len(met_analytic) > len(met_numeric) > 0
+    # elbow (joint 3) and wrist (joint 5) both up and down among the analytic ones meeting it
+    sides = {
+        (_wrapped(s.q)[2] > 0, _wrapped(s.q)[4] > 0) for s in met_analytic if s.source == "EAIK"
+    }
+    assert len(sides) == 4, sides
+    # the numeric path is unchanged by the analytic one: its solutions are all listed again
+    listed = np.array([s.q for s in with_eaik.solutions])
+    for s in met_numeric:
+        assert np.min(np.max(np.abs(listed - np.array(s.q)), axis=1)) < 1e-4
+
+
+def test_six_joint_full_pose_lists_every_branch_and_no_numeric_start() -> None:
+    """Without the free axis a UR5 pose has finitely many solutions: EAIK's are all of them,
+    so every solution the numeric starts find is one of them up to 2π."""
+    pytest.importorskip("yourdfpy")
+    pytest.importorskip("eaik")
+    text = builtin_text("ur5-seam").replace("free_axis = true", "free_axis = false")
+    scenario = parse_scenario(text, source="full.toml")
+    seed = scenario.initial_joints()
+    search = start_search(scenario, seed)
+    k = search.candidates.analytic
+    assert search.candidates.describe() == f"analytic branches (EAIK): {k}"
+    assert 2 <= k <= 8 and search.candidates.starts == 0
+    for s in search.solutions:
+        assert verifier_meets(scenario, s.q) == s.meets, s
+    branches = np.array([_wrapped(s.q) for s in search.solutions])
+    from redres.spatial.ik import pose_ik
+    from redres.start import _starts
+
+    starts = _starts(scenario, np.asarray(seed), 64, np.random.default_rng(scenario.seed))
+    q = pose_ik(scenario, starts, np.asarray(scenario.targets[0]))
+    on_pose = [row for row in q if _tip_error(scenario, row) < 1e-9]
+    assert on_pose
+    for row in on_pose:
+        gap = np.abs(_wrapped(tuple(row)) - branches)
+        gap = np.minimum(gap, 2 * np.pi - gap)
+        assert np.min(np.max(gap, axis=1)) < 1e-6, row
+
+
+def _tip_error(scenario: Scenario, q: np.ndarray) -> float:
+    from redres.kinds import build_problem
+
+    return float(build_problem(scenario).task_errors(q, np.asarray(scenario.targets[0]))[0])
+
+
+def test_redres_ik_says_which_solver_listed_the_solutions(
+    capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pytest.importorskip("yourdfpy")
+    pytest.importorskip("eaik")
+    assert main(["ik", "ur5-seam", "--grid", "12"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].strip().startswith("analytic branches (EAIK): ")
+    assert "at 12 values of tool_angle; numeric starts: 64" in out[1]
+    _no_eaik(monkeypatch)
+    assert main(["ik", "ur5-seam"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].strip().startswith("numeric starts: 64 (EAIK not installed")
+    assert not any(row.endswith("EAIK") for row in out)
+
+
+def test_ik_bad_grid_is_exit_2(capsys) -> None:
+    assert main(["ik", "paper-circle", "--grid", "0"]) == 2
+    assert "--grid 0: must be >= 1" in capsys.readouterr().err

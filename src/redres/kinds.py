@@ -46,6 +46,8 @@ class RobotKind:
             (:class:`redres.scenario_copy.InputFile`).
         pose_ik: numeric IK of one pose from many starts ``(scenario, starts (B, n), target)
             -> (B, n)`` (start configurations, :mod:`redres.start`).
+        pose_branches: analytic IK of one pose ``(scenario, seed (n,), target, grid) ->``
+            :class:`PoseBranches` or ``None`` (none by default: numeric starts only).
         clearance_summary: extra ``summary.json`` entries on what the clearance means
             ``(scenario, trajectory) -> dict`` (planar: what was constrained, the whole links'
             own minimum; none by default).
@@ -62,6 +64,31 @@ class RobotKind:
     drawing: str
     clearance_summary: Callable[[Any, FloatArray], dict[str, Any]] = lambda scenario, q: {}
     input_files: Callable[[Any], list[InputFile]] = lambda scenario: []
+    pose_branches: Callable[[Any, FloatArray, FloatArray, int], PoseBranches | None] = (
+        lambda scenario, seed, target, grid: None
+    )
+
+
+@dataclass(frozen=True)
+class PoseBranches:
+    """A kind's analytic IK branches of one pose (:attr:`RobotKind.pose_branches`).
+
+    Attributes:
+        q: the branches ``(B, n)`` [rad], each on the pose, within the joint limits.
+        solver: who found them ("EAIK").
+        values: redundant-coordinate values solved (1 for an arm without redundancy).
+        coordinates: the redundant coordinates' names ("tool_angle", a locked joint's).
+        complete: every solution of the pose (no redundant coordinate), so numeric starts
+            could add none.
+        unavailable: why there are none ("" when the solver ran).
+    """
+
+    q: FloatArray
+    solver: str
+    values: int
+    coordinates: tuple[str, ...]
+    complete: bool
+    unavailable: str = ""
 
 
 KIND_MODULES: dict[str, tuple[str, tuple[Extra, ...], str]] = {

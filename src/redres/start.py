@@ -1,14 +1,21 @@
 r"""A start configuration: inverse kinematics of pose 1, ranked by clearance and seed distance.
 
-:func:`ik_candidates` is the one place that lists configurations reaching a pose: the kind's
-numeric multi-start IK (:func:`redres.spatial.ik.pose_ik` for URDF arms,
-:func:`redres.planar.ik.pose_ik` for planar arms), started from the seed and from
-``samples - 1`` configurations drawn uniformly within the joint limits (±π around the seed for
-an unlimited joint) by a seeded generator. Analytic branches (EAIK) plug in there.
-:func:`start_solutions` scores the distinct candidates with the scenario's own check
-(tolerance, d0, limits) and sorts them: those that meet pose 1 first, nearest the seed
-(Euclidean distance [rad]) first. ``redres ik`` prints them; ``initial_joints = "ik"`` takes
-the first at load time (:func:`resolve_ik_start`).
+:func:`ik_candidates` is the one place that lists configurations reaching a pose:
+
+- the kind's analytic branches (:attr:`redres.kinds.RobotKind.pose_branches`; for URDF arms
+  :func:`redres.spatial.start_branches.pose_branches`, EAIK): every branch of the pose for a
+  6-joint arm with a prescribed tool rotation, else every branch at ``grid`` values of the
+  redundant coordinates (free tool angle, locked joints) including the seed's own;
+- then, unless the branches are complete, the kind's numeric multi-start IK
+  (:func:`redres.spatial.ik.pose_ik` for URDF arms, :func:`redres.planar.ik.pose_ik` for
+  planar arms), started from the seed and from ``samples - 1`` configurations drawn uniformly
+  within the joint limits (±π around the seed for an unlimited joint) by a seeded generator.
+
+Without EAIK, or for a chain it cannot decompose, the numeric starts alone;
+:meth:`Candidates.describe` says which were used. :func:`start_solutions` scores the distinct
+candidates with the scenario's own check (tolerance, d0, limits) and sorts them: those that
+meet pose 1 first, nearest the seed (Euclidean distance [rad]) first. ``redres ik`` prints
+them; ``initial_joints = "ik"`` takes the first at load time (:func:`resolve_ik_start`).
 """
 
 from __future__ import annotations
@@ -21,11 +28,13 @@ from typing import Any, TypeVar, cast
 import numpy as np
 
 from redres.errors import ScenarioError
-from redres.kinds import build_problem, kind_of
+from redres.kinds import PoseBranches, build_problem, kind_of
 from redres.robots.base import FloatArray
 from redres.scenario import Scenario
 
 DEFAULT_SAMPLES = 64
+DEFAULT_GRID = 36
+"""Values of the redundant coordinates at which the analytic branches are taken."""
 DISTINCT_RAD = 1e-4  # candidates closer than this (max over joints) are one solution
 
 
@@ -39,6 +48,7 @@ class StartSolution:
         clearance_m: smallest clearance from the obstacles [m] (inf without any).
         distance_rad: ‖q − seed‖₂ [rad].
         meets: within tolerance, clearance ≥ d0 and inside the joint limits.
+        source: who found it: the analytic solver ("EAIK") or "numeric".
     """
 
     q: tuple[float, ...]
@@ -47,6 +57,44 @@ class StartSolution:
     clearance_m: float
     distance_rad: float
     meets: bool
+    source: str = "numeric"
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """Configurations that (may) reach pose 1: ``q`` ``(B, n)`` [rad], the analytic branches
+    first (``branches``, ``None`` when the kind has no analytic IK), then the results of
+    ``starts`` numeric starts (0 when the branches are complete)."""
+
+    q: FloatArray
+    branches: PoseBranches | None
+    starts: int
+
+    @property
+    def analytic(self) -> int:
+        """How many rows of ``q`` are analytic branches."""
+        return 0 if self.branches is None else int(self.branches.q.shape[0])
+
+    def describe(self) -> str:
+        """Which solvers listed them, for ``redres ik``."""
+        numeric = f"numeric starts: {self.starts}"
+        b = self.branches
+        if b is None:
+            return numeric
+        if b.unavailable:
+            return f"{numeric} ({b.unavailable})"
+        analytic = f"analytic branches ({b.solver}): {self.analytic}"
+        if b.complete:
+            return analytic
+        return f"{analytic} at {b.values} values of {', '.join(b.coordinates)}; {numeric}"
+
+
+@dataclass(frozen=True)
+class StartSearch:
+    """The distinct solutions of pose 1, best first, and the candidates they came from."""
+
+    solutions: list[StartSolution]
+    candidates: Candidates
 
 
 def default_seed(scenario: Scenario) -> FloatArray:
@@ -73,23 +121,34 @@ def _starts(
 
 
 def ik_candidates(
-    scenario: Scenario, seed: FloatArray, samples: int, rng: np.random.Generator
-) -> FloatArray:
-    """Configurations ``(B, n)`` that (may) reach pose 1, from the seed and random starts, by
-    the scenario's kind (:attr:`redres.kinds.RobotKind.pose_ik`); unconverged ones are scored
-    later."""
-    starts = _starts(scenario, np.asarray(seed, dtype=float), samples, rng)
+    scenario: Scenario,
+    seed: FloatArray,
+    samples: int,
+    rng: np.random.Generator,
+    grid: int = DEFAULT_GRID,
+) -> Candidates:
+    """Configurations that (may) reach pose 1 (see the module docstring); unconverged numeric
+    ones are scored later."""
+    kind = kind_of(scenario)
+    seed = np.asarray(seed, dtype=float)
     target = np.asarray(scenario.targets[0], dtype=float)
-    return kind_of(scenario).pose_ik(scenario, starts, target)
+    branches = kind.pose_branches(scenario, seed, target, grid)
+    if branches is not None and branches.complete and not branches.unavailable:
+        return Candidates(branches.q, branches, 0)
+    starts = _starts(scenario, seed, samples, rng)
+    numeric = kind.pose_ik(scenario, starts, target)
+    analytic = np.zeros((0, seed.size)) if branches is None else branches.q
+    return Candidates(np.vstack([analytic, numeric]), branches, samples)
 
 
-def start_solutions(
+def start_search(
     scenario: Scenario,
     seed: FloatArray | None = None,
     *,
     samples: int = DEFAULT_SAMPLES,
     rng: np.random.Generator | None = None,
-) -> list[StartSolution]:
+    grid: int = DEFAULT_GRID,
+) -> StartSearch:
     """The distinct IK solutions of pose 1 found, best first (see the module docstring).
 
     Args:
@@ -97,20 +156,23 @@ def start_solutions(
         seed: the seed configuration [rad]; default the middle of the limits.
         samples: starts of the numeric solver (the seed and ``samples - 1`` random ones).
         rng: the generator of the random starts (default seeded with the scenario's seed).
+        grid: values of the redundant coordinates for the analytic branches.
     """
     seed_q = default_seed(scenario) if seed is None else np.asarray(seed, dtype=float)
     rng = np.random.default_rng(scenario.seed) if rng is None else rng
     problem = build_problem(scenario)
     limits = problem.robot.joint_limits
     target = np.asarray(scenario.targets[0], dtype=float)
+    candidates = ik_candidates(scenario, seed_q, samples, rng, grid)
+    solver = "numeric" if candidates.branches is None else candidates.branches.solver
     found: list[StartSolution] = []
-    for q in ik_candidates(scenario, seed_q, samples, rng):
+    for row, q in enumerate(candidates.q):
         errors, clearances, constraints = problem.check(q, target)
         inside = limits is None or bool(np.all((q >= limits[:, 0]) & (q <= limits[:, 1])))
         if not errors[0] <= 10 * problem.task_tolerances[0]:
             continue  # a start that did not converge: no solution
         if any(np.max(np.abs(q - np.asarray(s.q))) < DISTINCT_RAD for s in found):
-            continue
+            continue  # analytic branches come first, so a duplicate keeps the exact one
         found.append(
             StartSolution(
                 q=tuple(float(v) for v in q),
@@ -119,9 +181,23 @@ def start_solutions(
                 clearance_m=float(np.min(clearances)) if clearances.size else float("inf"),
                 distance_rad=float(np.linalg.norm(q - seed_q)),
                 meets=bool(np.all(constraints <= 0.0)) and inside,
+                source=solver if row < candidates.analytic else "numeric",
             )
         )
-    return sorted(found, key=lambda s: (not s.meets, s.distance_rad))
+    solutions = sorted(found, key=lambda s: (not s.meets, s.distance_rad))
+    return StartSearch(solutions, candidates)
+
+
+def start_solutions(
+    scenario: Scenario,
+    seed: FloatArray | None = None,
+    *,
+    samples: int = DEFAULT_SAMPLES,
+    rng: np.random.Generator | None = None,
+    grid: int = DEFAULT_GRID,
+) -> list[StartSolution]:
+    """:attr:`StartSearch.solutions` of :func:`start_search` (the same arguments)."""
+    return start_search(scenario, seed, samples=samples, rng=rng, grid=grid).solutions
 
 
 def initial_joints_line(q: tuple[float, ...]) -> str:

@@ -24,6 +24,13 @@ def register(sub: Any) -> None:
         'with initial_joints = "ik", the start it resolves to from the middle of the limits)',
     )
     ik.add_argument("--samples", type=int, default=64, help="starts of the numeric solver")
+    ik.add_argument(
+        "--grid",
+        type=int,
+        default=36,
+        help="values of the redundant coordinates (free tool angle, locked joints) at which "
+        "every analytic (EAIK) branch is taken",
+    )
     ik.set_defaults(handler=cmd_ik)
 
 
@@ -40,34 +47,40 @@ def parse_joints(text: str, n: int) -> np.ndarray:
 
 def cmd_ik(args: argparse.Namespace) -> int:
     from redres.scenario_file import load_scenario
-    from redres.start import initial_joints_line, start_solutions
+    from redres.start import initial_joints_line, start_search
 
     scenario = load_scenario(args.scenario)
     n = scenario.robot.n_joints
     if args.samples < 1:
         raise RedresError(f"--samples {args.samples}: must be >= 1")
+    if args.grid < 1:
+        raise RedresError(f"--grid {args.grid}: must be >= 1")
     seed = (
         scenario.initial_joints() if args.seed_joints is None else parse_joints(args.seed_joints, n)
     )
-    solutions = start_solutions(scenario, seed, samples=args.samples)
+    search = start_search(scenario, seed, samples=args.samples, grid=args.grid)
+    solutions = search.solutions
     print(
         f"scenario {scenario.name}: {len(solutions)} IK solutions of pose 1 "
-        f"({sum(s.meets for s in solutions)} meet it), from {args.samples} starts"
+        f"({sum(s.meets for s in solutions)} meet it)"
     )
+    print(f"  {search.candidates.describe()}")
     print(
         f"  {'#':>3}  meets  {'pos. err [mm]':>13}  {'orient. err [deg]':>17}  "
-        f"{'clearance [mm]':>14}  {'|q - seed| [rad]':>16}"
+        f"{'clearance [mm]':>14}  {'|q - seed| [rad]':>16}  from"
     )
     for k, s in enumerate(solutions, start=1):
         clearance = "n/a" if math.isinf(s.clearance_m) else f"{s.clearance_m * 1e3:.3f}"
         print(
             f"  {k:>3}  {'yes' if s.meets else 'no':>5}  {s.position_error_m * 1e3:>13.3g}  "
             f"{math.degrees(s.orientation_error_rad):>17.3g}  {clearance:>14}  "
-            f"{s.distance_rad:>16.4f}"
+            f"{s.distance_rad:>16.4f}  {s.source}"
         )
     best = [s for s in solutions if s.meets]
     if not best:
-        print("no solution meets pose 1 (tolerance, d0, limits): try --samples or other seeds")
+        print(
+            "no solution meets pose 1 (tolerance, d0, limits): try --samples, --grid or other seeds"
+        )
         return EXIT_UNMET
     print(initial_joints_line(best[0].q))
     return EXIT_OK

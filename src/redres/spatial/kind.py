@@ -7,6 +7,7 @@ from redres.spatial.ik import pose_ik
 from redres.spatial.problem import build_spatial_problem
 from redres.spatial.running import spatial_input_files
 from redres.spatial.scenario_file import parse_spatial_scenario
+from redres.spatial.start_branches import pose_branches
 from redres.spatial.verify import verify_spatial_trajectory
 
 register_kind(
@@ -18,6 +19,7 @@ register_kind(
         verify=verify_spatial_trajectory,
         input_files=spatial_input_files,
         pose_ik=pose_ik,
+        pose_branches=pose_branches,
         drawing="redres.plots.spatial_drawing",
     )
 )

@@ -168,7 +168,9 @@ class SelfMotion:
     ) -> Unchecked:
         """As :meth:`states`, before the forward-kinematics check and the clearances (a
         caller that needs only some branches confirms those, :meth:`confirm`)."""
-        s = np.asarray(s, dtype=float).reshape(-1, self.redundancy)
+        s = np.asarray(s, dtype=float)
+        # No redundant coordinate (6 joints, tool rotation prescribed): rows ``(S, 0)`` as given.
+        s = s.reshape(-1, self.redundancy) if self.redundancy else s.reshape(len(s), 0)
         count = s.shape[0]
         self.ik_calls += count
         rot_d = quaternion_to_matrix(np.asarray(target[3:], float))
