@@ -210,7 +210,7 @@ def test_ur5_seam_analytic_finds_more_than_numeric_alone(monkeypatch: pytest.Mon
     _no_eaik(monkeypatch)
     numeric = start_search(scenario, seed)
     assert numeric.candidates.analytic == 0
-    assert numeric.candidates.describe() == "numeric starts: 64 (EAIK not installed (the ik extra))"
+    assert numeric.candidates.describe() == "numeric starts: 64 (EAIK not installed: the ik extra)"
     assert all(s.source == "numeric" for s in numeric.solutions)
     met_analytic = [s for s in with_eaik.solutions if s.meets]
     met_numeric = [s for s in numeric.solutions if s.meets]

@@ -49,7 +49,7 @@ def pose_branches(
     try:
         analytic_ik.import_eaik()
     except MissingExtraError:
-        return _unavailable(n, "EAIK not installed (the ik extra)")
+        return _unavailable(n, "EAIK not installed: the ik extra")
     motion = SelfMotion(problem, None, "auto")
     if motion.backend != "eaik":
         return _unavailable(n, "EAIK knows no decomposition of this chain")
