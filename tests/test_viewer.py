@@ -313,10 +313,10 @@ def test_an_obstacle_kind_the_page_cannot_draw_is_named(spatial_run: Path) -> No
 
     geo = load_geometry(spatial_run)
     _, problem = spatial_frames(geo)
-    odd = SimpleNamespace(kind="halfspace", normal=(0.0, 0.0, 1.0), offset=0.0)
+    odd = SimpleNamespace(kind="torus", center=(0.0, 0.0, 0.5), radius=0.1)
     problem = dataclasses.replace(problem, obstacles=(*problem.obstacles, odd))
     parts, missed, not_drawn = spatial_parts(geo, problem)
-    assert not_drawn == ["halfspace"] and missed == 0
+    assert not_drawn == ["torus"] and missed == 0
     assert [p["shape"] for p in parts if p["group"] == "obstacle"] == ["sphere"]
 
 

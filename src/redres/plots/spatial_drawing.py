@@ -33,7 +33,8 @@ def viewer_parts(geo: RunGeometry) -> tuple[list[dict[str, Any]], int, list[str]
 
 def clearance_kind(geo: RunGeometry) -> str:
     """What the run's clearance is measured on, for the viewer's read-out."""
-    return "link capsules"
+    collision = geo.scenario.clearance.collision  # type: ignore[attr-defined]
+    return "link capsules" if collision is None else "collision geometry"
 
 
 __all__ = [

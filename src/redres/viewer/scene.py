@@ -4,7 +4,8 @@ A scene is a plain dictionary (written as JSON into the page) with
 
 - ``parts``: the shapes, each a primitive (``box`` of edge lengths ``size``, ``cylinder`` of
   ``radius`` and ``height`` along its z-axis, centred; ``sphere`` of ``radius``; ``capsule`` of
-  ``radius`` around the segment from its origin to ``length`` along its z-axis), placed by a
+  ``radius`` around the segment from its origin to ``length`` along its z-axis; ``mesh``, a
+  triangle list, :func:`redres.viewer.parts.mesh_part`), placed by a
   fixed ``local`` 4x4 transform (row-major, [m]) in a moving frame (``frame``: index into each
   pose's frames) or in the world (``frame = -1``), with an RGBA colour and a ``group`` the
   page can show or hide (``robot``, ``collision``, ``obstacle``, ``shell``);
@@ -16,8 +17,10 @@ A scene is a plain dictionary (written as JSON into the page) with
 Planar arms are lifted into the plane z = 0: link L's frame sits at joint L-1, turned about z
 by the absolute angle :math:`\\sum_{j \\le L} q_j` (eq. 9); links are drawn as bars of the link
 length (the links extruded), obstacles as upright cylinders, their d0 shells as wider
-translucent cylinders. Spatial arms use the chain's frames 0..n+1 and the problem's capsules
-(the collision geometry the run was checked with). Every number is rounded to 10 µm (1e-5) so
+translucent cylinders. Spatial arms use the chain's frames 0..n+1, the URDF's visuals, and the
+collision geometry the run was checked with: the problem's capsules, or with
+``geometry = "collision"`` the URDF's own elements (:mod:`redres.viewer.collision_parts`);
+every obstacle shape with its d0 shell (:mod:`redres.viewer.obstacle_parts`). Every number is rounded to 10 µm (1e-5) so
 the same trajectory always gives the same text.
 """
 
@@ -33,65 +36,27 @@ from redres.kinds import kind_of
 from redres.planar.scenario import PlanarScenario
 from redres.plots.data import RunGeometry
 from redres.robots.base import FloatArray
+from redres.viewer.collision_parts import collision_parts
+from redres.viewer.obstacle_parts import obstacle_parts, scene_extent
+from redres.viewer.parts import (
+    COLLISION,
+    CONTROL,
+    JOINT,
+    OBSTACLE,
+    ROBOT,
+    SHELL,
+    capsule_part,
+    mesh_part,
+    part,
+    place,
+    rounded,
+)
 from redres.viewer.visuals import visual_parts
 
-DIGITS = 5
-"""Decimals kept [m] or [-]: 10 µm, far below what a screen shows."""
-ROBOT = (0.45, 0.55, 0.68, 1.0)
-"""Robot links (steel blue): a colour no obstacle or path uses, so a test can find them."""
-JOINT = (0.25, 0.3, 0.38, 1.0)
-COLLISION = (0.33, 0.15, 0.53, 0.35)
-"""Collision geometry overlay (translucent purple, as the control points of the pictures)."""
-CONTROL = (0.33, 0.15, 0.53, 1.0)
-OBSTACLE = (0.7, 0.09, 0.17, 1.0)
-SHELL = (0.88, 0.51, 0.08, 0.3)
-"""The d0 shell: translucent orange, as the d0 rings of the pictures."""
-
-
-def _r(values: Any) -> Any:
-    """Nested lists of floats rounded to :data:`DIGITS` (``-0.0`` written as ``0.0``)."""
-    array = np.round(np.asarray(values, dtype=float), DIGITS) + 0.0
-    return array.tolist()
-
-
-def _place(rotation: FloatArray, translation: FloatArray) -> list[float]:
-    """A row-major 4x4 transform ``[R t; 0 1]`` as 16 rounded numbers."""
-    matrix = np.eye(4)
-    matrix[:3, :3] = rotation
-    matrix[:3, 3] = translation
-    return list(_r(matrix.reshape(-1)))
-
-
-def _z_to(direction: FloatArray) -> FloatArray:
-    """A rotation taking the z-axis onto the unit vector of ``direction`` (identity if zero)."""
-    d = np.asarray(direction, dtype=float)
-    length = float(np.linalg.norm(d))
-    if length < 1e-12:
-        return np.eye(3)
-    z = d / length
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
-
-
-def _part(
-    shape: str,
-    frame: int,
-    local: list[float],
-    color: tuple[float, ...],
-    group: str,
-    **size: Any,
-) -> dict[str, Any]:
-    part = {"shape": shape, "frame": frame, "local": local, "color": list(color), "group": group}
-    return part | {k: _r(v) for k, v in size.items()}
-
-
-def _capsule(frame: int, a: FloatArray, b: FloatArray, radius: float, **kw: Any) -> dict[str, Any]:
-    """A capsule of ``radius`` around the segment ``a``-``b`` fixed in ``frame``."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    local = _place(_z_to(b - a), a)
-    return _part("capsule", frame, local, radius=radius, length=float(np.linalg.norm(b - a)), **kw)
+_r = rounded
+_place = place
+_part = part
+_capsule = capsule_part
 
 
 # -- planar arms ---------------------------------------------------------------------------------
@@ -160,8 +125,6 @@ def planar_parts(geo: RunGeometry) -> list[dict[str, Any]]:
 def _prism(outline: FloatArray, height: float, color: tuple[float, ...], group: str) -> Any:
     """A convex outline ``(m, 2)`` [m] extruded to ``height`` about z = 0, as a mesh part:
     the side quads and both caps (a fan, right for a convex outline)."""
-    import base64
-
     ring = np.asarray(outline, dtype=float)
     if len(ring) > 1 and np.allclose(ring[0], ring[-1]):
         ring = ring[:-1]  # a closed polyline repeats its first point
@@ -175,17 +138,8 @@ def _prism(outline: FloatArray, height: float, color: tuple[float, ...], group: 
         faces += [(i, j, m + j), (i, m + j, m + i)]
     for i in range(1, m - 1):
         faces += [(0, i + 1, i), (m, m + i, m + i + 1)]
-    packed = np.round(vertices, DIGITS).astype("<f4")
-    return {
-        "shape": "mesh",
-        "vertices": base64.b64encode(packed.tobytes()).decode("ascii"),
-        "faces": base64.b64encode(np.array(faces, dtype="<u4").tobytes()).decode("ascii"),
-        "n_faces": len(faces),
-        "frame": -1,
-        "local": list(_r(np.eye(4).reshape(-1))),
-        "color": list(color),
-        "group": group,
-    }
+    local = list(_r(np.eye(4).reshape(-1)))
+    return mesh_part(vertices, np.array(faces), -1, local, color, group)
 
 
 # -- spatial arms --------------------------------------------------------------------------------
@@ -200,18 +154,18 @@ def spatial_frames(geo: RunGeometry) -> tuple[FloatArray, Any]:
 
 
 def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]], int, list[str]]:
-    """The problem's capsules as the robot (its collision geometry), obstacles and d0 shells.
+    """The robot (skeleton, URDF visuals, collision geometry), obstacles and d0 shells.
 
     The robot is drawn with the URDF's visuals where it has them (:mod:`redres.viewer.visuals`)
     and the capsules the run was checked with as a translucent overlay, else with the capsules
-    alone; a capsule of zero radius (a control point) as a small sphere.
+    alone; a capsule of zero radius (a control point) as a small sphere. With
+    ``geometry = "collision"`` the URDF's own collision elements are drawn the same way
+    (:mod:`redres.viewer.collision_parts`). Obstacles: :mod:`redres.viewer.obstacle_parts`.
 
     Returns:
-        The parts, how many visuals could not be drawn (a mesh file not found or read), and
-        the kinds of the obstacles that are not drawn (not a sphere, capsule or box).
+        The parts, how many visuals or collision elements could not be drawn (a mesh file not
+        found or read, an element not placed), and the kinds of the obstacles not drawn.
     """
-    from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, SphereObstacle
-
     links = problem.capsule_links
     reach = float(np.max(np.linalg.norm(geo.joints[0] - geo.joints[0, :1], axis=-1)))
     dot = max(0.01 * reach, 0.004)
@@ -241,29 +195,16 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]],
     for frame in range(geo.joints.shape[1] - 1):  # the joints, where the capsules meet
         local = _place(np.eye(3), np.zeros(3))
         parts.append(_part("sphere", frame, local, JOINT, "robot", radius=1.5 * dot))
-    d0 = geo.d0
-    eye = np.eye(3)
-    missed_obstacles: list[str] = []
-    for obstacle in problem.obstacles:
-        if isinstance(obstacle, SphereObstacle):
-            local = _place(eye, np.array(obstacle.center))
-            parts.append(_part("sphere", -1, local, OBSTACLE, "obstacle", radius=obstacle.radius))
-            if d0 > 0:
-                radius = obstacle.radius + d0
-                parts.append(_part("sphere", -1, local, SHELL, "shell", radius=radius))
-        elif isinstance(obstacle, CapsuleObstacle):
-            a, b = np.array(obstacle.start), np.array(obstacle.end)
-            parts.append(_capsule(-1, a, b, obstacle.radius, color=OBSTACLE, group="obstacle"))
-            if d0 > 0:
-                parts.append(_capsule(-1, a, b, obstacle.radius + d0, color=SHELL, group="shell"))
-        elif isinstance(obstacle, BoxObstacle):
-            local = _place(obstacle.rotation, np.array(obstacle.center))
-            size = np.array(obstacle.size)
-            parts.append(_part("box", -1, local, OBSTACLE, "obstacle", size=size))
-            if d0 > 0:  # the box grown by d0 on every side (the true shell has rounded edges)
-                parts.append(_part("box", -1, local, SHELL, "shell", size=size + 2 * d0))
-        else:  # a kind this page does not know yet: said in the page, not drawn wrong
-            missed_obstacles.append(str(getattr(obstacle, "kind", type(obstacle).__name__)))
+    collision = geo.scenario.clearance.collision  # type: ignore[attr-defined]
+    if collision is not None:  # geometry = "collision": the URDF's own elements
+        exact = geo.scenario.clearance.mesh_as == "mesh"  # type: ignore[attr-defined]
+        elements, unplaced = collision_parts(urdf_path, chain, collision, exact, capsule_color)
+        parts.extend(elements)
+        missed += unplaced
+    points = np.concatenate([geo.joints.reshape(-1, 3), np.asarray(geo.scenario.targets)[:, :3]])
+    extent = scene_extent(points, problem.obstacles)
+    shapes, missed_obstacles = obstacle_parts(problem.obstacles, geo.d0, extent)
+    parts.extend(shapes)
     return parts, missed, missed_obstacles
 
 

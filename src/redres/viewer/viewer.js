@@ -297,7 +297,7 @@
     if (i === run.poses && run.poses < S.n_poses) text += ` \u2014 the run stopped here`;
     status.textContent = text;
     status.className = run.unmet[i] ? "bad" : "";
-    let missed = S.visuals_missed ? ` (${S.visuals_missed} URDF visual(s) could not be read)` : "";
+    let missed = S.visuals_missed ? ` (${S.visuals_missed} URDF visual(s) or collision element(s) could not be drawn)` : "";
     const odd = S.obstacles_not_drawn || [];
     if (odd.length) missed += ` (obstacles not drawn: ${odd.join(", ")})`;
     document.getElementById("title").textContent = run.title + missed;

@@ -46,7 +46,7 @@ def _resolve(filename: str, urdf_dir: Path) -> Path | None:
     return next((c for c in candidates if c.is_file()), None)
 
 
-def _link_frames(model: Any, chain: Any) -> dict[str, tuple[int, FloatArray]]:
+def link_frames(model: Any, chain: Any) -> dict[str, tuple[int, FloatArray]]:
     """For every link below the base: the chain frame it moves with and its fixed offset."""
     by_child = {joint.child: joint for joint in model.robot.joints}
     moving = {name: k + 1 for k, name in enumerate(chain.joint_names)}
@@ -121,7 +121,7 @@ def visual_parts(
     from redres.spatial.urdf import load_urdf_model
 
     model = load_urdf_model(urdf_path)
-    frames = _link_frames(model, chain)
+    frames = link_frames(model, chain)
     urdf_dir = Path(urdf_path).parent
     parts: list[dict[str, Any]] = []
     missed = 0
