@@ -4,7 +4,7 @@ One self-contained file (inline CSS, inline WebGL script, the scene as inline JS
 offline in any browser with WebGL and makes no request: the robot at a pose chosen with a
 slider or played in turn, the obstacles with their d0 shells, the desired path and the tool's
 path, toggles for the collision geometry (or the control points) and the clearance shells, and
-for a compare folder one run per method to switch between. Only numpy is needed (no extra):
+for a compare folder one run per method to switch between. Only numpy and scipy are needed:
 the page draws its shapes itself from a few numbers each (:mod:`redres.viewer.scene`).
 
 Example::

@@ -20,8 +20,8 @@ length (the links extruded), obstacles as upright cylinders, their d0 shells as 
 translucent cylinders. Spatial arms use the chain's frames 0..n+1, the URDF's visuals, and the
 collision geometry the run was checked with: the problem's capsules, or with
 ``geometry = "collision"`` the URDF's own elements (:mod:`redres.viewer.collision_parts`);
-every obstacle shape with its d0 shell (:mod:`redres.viewer.obstacle_parts`). Every number is rounded to 10 µm (1e-5) so
-the same trajectory always gives the same text.
+every obstacle shape with its d0 shell (:mod:`redres.viewer.obstacle_parts`). Every number
+is rounded to 10 µm (1e-5) so the same trajectory always gives the same text.
 """
 
 from __future__ import annotations
