@@ -33,8 +33,10 @@ orientation = [0.9238795, 0.3826834, 0.0, 0.0]
 """
 
 
-def ur5_cell(post: bool) -> RunGeometry:
+def ur5_cell(post: bool, exact: bool = False) -> RunGeometry:
     text = builtin_text("ur5-cell")
+    if exact:
+        text = text.replace('mesh_as = "convex_hull"', 'mesh_as = "mesh"')
     if post:
         text = text.replace("\n[clearance]", POST + "\n[clearance]")
     scenario = parse_scenario(text, source="<ur5-cell>")
@@ -154,6 +156,17 @@ def test_the_ur5_cell_page_is_deterministic_and_small() -> None:
     assert page == viewer_page(build_scene([("dp", ur5_cell(post=False))]))
     assert scene_of(page)["obstacles_not_drawn"] == []
     assert len(page.encode()) < 200_000, len(page.encode())
+
+
+def test_with_exact_meshes_the_collision_meshes_are_drawn_as_they_are() -> None:
+    geo = ur5_cell(post=False, exact=True)
+    drawn = [p for p in build_scene([("dp", geo)])["parts"] if p["group"] == "collision"]
+    elements = geo.scenario.clearance.collision.elements
+    for element, part in zip(elements, drawn, strict=True):
+        if element.kind == "mesh":
+            vertices, faces = decoded(part)
+            np.testing.assert_allclose(vertices, element.vertices, atol=1e-5)
+            np.testing.assert_array_equal(faces, element.faces)
 
 
 @needs_chromium
