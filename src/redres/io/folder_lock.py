@@ -42,7 +42,7 @@ def _holder(text: str) -> tuple[int | None, str, str]:
     return pid, values.get("host", "?"), values.get("started", "?")
 
 
-def _alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
     """Whether a process ``pid`` runs on this host (one we may not signal counts as running)."""
     try:
         os.kill(pid, 0)
@@ -89,7 +89,7 @@ def _take_over_if_stale(folder: Path, path: Path, mine: bytes) -> bool:
         return False
     pid, host, started = _holder(text)
     here = socket.gethostname()
-    if pid is not None and host == here and pid != os.getpid() and not _alive(pid):
+    if pid is not None and host == here and pid != os.getpid() and not process_alive(pid):
         tmp = folder / f"{LOCK_NAME}.{os.getpid()}"
         tmp.write_bytes(mine)
         os.replace(tmp, path)  # two takers: the last rename wins, and the check below sees it

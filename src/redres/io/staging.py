@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from redres.errors import OutputWriteError
+from redres.io.folder_lock import process_alive
 
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
@@ -121,15 +122,5 @@ def remove_stale_staging(folder: Path) -> None:
             if not sibling.name.startswith(prefix):
                 continue
             pid = sibling.name[len(prefix) :]
-            if pid.isdigit() and not _running(int(pid)):
+            if pid.isdigit() and not process_alive(int(pid)):
                 shutil.rmtree(sibling, ignore_errors=True)
-
-
-def _running(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
