@@ -30,6 +30,7 @@ from redres.solvers.pattern_search.serial_kernel import (
     evaluate_serial,
     serial_constraint_total,
     serial_scratch,
+    step_cost,
 )
 
 try:  # the ``fast`` extra
@@ -216,18 +217,7 @@ def evaluate(x, data_f, data_i, c):
             for j in range(n - 3, n):
                 c[row] = abs(q[j] - data_f[prev + j]) - data_f[bounds0 + j]
                 row += 1
-    f = 0.0
-    for j in range(n):
-        step = abs(q[j] - data_f[prev + j])
-        if norm == 1:
-            f += step
-        elif norm == 2:
-            f += step * step
-        else:
-            f = max(f, step)
-    if norm == 2:
-        f = math.sqrt(f)
-    return f
+    return step_cost(q, data_f, prev, n, norm)
 
 
 @_jit

@@ -67,6 +67,25 @@ def compiled() -> bool:
 
 
 @_jit
+def step_cost(x, data_f, prev, n, norm):
+    """The step cost :math:`\\|x - q_{prev}\\|_p` of a packed problem (``q_prev`` at
+    ``data_f[prev:prev + n]``; ``norm``: 1, 2, or 0 for the max norm), shared by the planar and
+    the serial-chain evaluation."""
+    f = 0.0
+    for j in range(n):
+        step = abs(x[j] - data_f[prev + j])
+        if norm == 1:
+            f += step
+        elif norm == 2:
+            f += step * step
+        else:
+            f = max(f, step)
+    if norm == 2:
+        f = math.sqrt(f)
+    return f
+
+
+@_jit
 def serial_constraint_total(data_i):
     """Task rows (2) plus one per (capsule, obstacle)."""
     return 2 + data_i[1] * data_i[3]
@@ -270,18 +289,7 @@ def evaluate_serial(x, data_f, data_i, c):
                 gap = _segment_gap(pa, pb, first, second)
             c[row] = d0 - (gap - radius - data_f[ob + 7])
             row += 1
-    f = 0.0
-    for j in range(n):
-        step = abs(x[j] - data_f[prev + j])
-        if norm == 1:
-            f += step
-        elif norm == 2:
-            f += step * step
-        else:
-            f = max(f, step)
-    if norm == 2:
-        f = math.sqrt(f)
-    return f
+    return step_cost(x, data_f, prev, n, norm)
 
 
 def pack_serial(step: Any) -> tuple[FloatArray, np.ndarray] | None:
