@@ -14,11 +14,11 @@ with :math:`A_i\delta \le b_i` each pose's linear model of its constraints (pose
 clearance; :mod:`~redres.solvers.refine.models`, an inner approximation where the true set is
 round), :math:`\delta_0 = 0`. For p = 1 one bound :math:`u_{ij} \ge |\cdot|` per joint and
 step, for p = ∞ one per step: a sparse linear programme (HiGHS) whose size grows linearly
-with N. A move is tried on the true constraints: a pose that fails them halves its own
-:math:`\delta_i` (4 times at most, then keeps its configuration), and the move is accepted only
-if every pose is feasible (and the box holds) and the true total decreases; the trust radius Δ
-doubles after a good prediction and shrinks after a poor or rejected one. So the result is
-never worse than the start and never infeasible; a start that is not feasible is returned
+with N, in the trust-region loop of :mod:`~redres.solvers.refine.trust_region` (the tangent
+map the identity). A move is tried on the true constraints: a pose that fails them halves its
+own :math:`\delta_i` (4 times at most, then keeps its configuration), and the move is accepted
+only if every pose is feasible (and the box holds) and the true total decreases. So the result
+is never worse than the start and never infeasible; a start that is not feasible is returned
 unchanged.
 """
 
@@ -29,10 +29,15 @@ from typing import Any, Protocol
 
 import numpy as np
 from scipy import sparse
-from scipy.optimize import linprog
 
 from redres.core.problem import Norm, step_norm
 from redres.core.robot import FloatArray
+from redres.solvers.refine.trust_region import (
+    Stop,
+    joint_step_operator,
+    solve_step_lp,
+    trust_region,
+)
 
 _RADIUS0 = 0.05
 """First trust radius [rad]."""
@@ -44,16 +49,6 @@ _CONVERGED = 1e-4
 _WINDOW = 4
 """The refinement stops once its last ``_WINDOW`` accepted steps gained less than ``_CONVERGED``
 [rad] together: the tail of a trust-region SLP creeps, each LP costing ~0.1-1 s on 90 poses."""
-_CUT_ROUNDS = 1
-"""Rounds of added violated rows (every row is in the first: lazy rows only cost LPs here)."""
-_LP_OPTIONS = {
-    "primal_feasibility_tolerance": 1e-10,
-    "dual_feasibility_tolerance": 1e-10,
-    "presolve": False,
-}
-_LP_METHOD = "highs-ipm"
-"""Interior point (with HiGHS's crossover to a vertex), presolve off: on ur5-seam's first LP
-(12,661 rows, 1,080 columns) 0.87 s against 1.7-2.7 s for the simplex variants."""
 
 
 class PoseModel(Protocol):
@@ -113,40 +108,24 @@ def refine_path(
     """The SLP of the module docstring from ``path`` ``(N, n)`` after ``start`` ``(n,)``."""
     path = np.array(path, dtype=float)
     n_poses, n = path.shape
-    total = start_total = path_total(start, path, norm)
+    total = path_total(start, path, norm)
     if norm not in (1, "inf"):
         return Refinement(path, total, total, 0, 0, "2-norm: no linear model, not refined")
     if not all(model.feasible(i, path[i]) for i in range(n_poses)) or not _box_ok(start, path, box):
         return Refinement(path, total, total, 0, 0, "start not feasible: returned unchanged")
-    radius, programs, accepted = _RADIUS0, 0, 0
-    message = f"{iterations} linear programmes"
-    history = [total]
-    while programs < iterations:
-        if len(history) > _WINDOW and history[-_WINDOW - 1] - total < _CONVERGED:
-            message = f"converged (less than {_CONVERGED:g} rad over {_WINDOW} accepted steps)"
-            break
-        if radius < _MIN_RADIUS:
-            message = "trust radius below 1e-9 rad"
-            break
-        delta, predicted = _solve_model(model, start, path, norm, lower, upper, box, radius)
-        programs += 1
-        if delta is None:
-            radius /= 4.0
-            continue
-        if total - predicted < _STATIONARY:
-            message = "stationary (predicted decrease below 1e-9 rad)"
-            break
-        candidate = _feasible_move(model, path, delta)
-        new_total = path_total(start, candidate, norm)
-        if new_total < total and _box_ok(start, candidate, box):
-            ratio = (total - new_total) / max(total - predicted, 1e-300)
-            path, total = candidate, new_total
-            accepted += 1
-            history.append(total)
-            radius = radius * 2.0 if ratio > 0.75 else radius / 2.0 if ratio < 0.25 else radius
-        else:
-            radius /= 4.0
-    return Refinement(path, start_total, total, programs, accepted, message)
+    motion = joint_step_operator(n_poses, n)
+
+    def linear_model(current: FloatArray, radius: float) -> tuple[FloatArray, float] | None:
+        return _solve_model(model, motion, start, current, norm, lower, upper, box, radius)
+
+    def feasible_move(current: FloatArray, delta: FloatArray) -> tuple[FloatArray, float]:
+        candidate = _feasible_move(model, current, delta)
+        ok = _box_ok(start, candidate, box)
+        return candidate, path_total(start, candidate, norm) if ok else np.inf
+
+    stop = Stop(_RADIUS0, _MIN_RADIUS, iterations, _STATIONARY, _WINDOW, _CONVERGED)
+    end = trust_region(path, total, linear_model, feasible_move, stop)
+    return Refinement(end.state, total, end.total, end.programs, end.accepted, end.message)
 
 
 def _box_ok(start: FloatArray, path: FloatArray, box: FloatArray | None) -> bool:
@@ -176,43 +155,9 @@ def _feasible_move(model: PoseModel, path: FloatArray, delta: FloatArray) -> Flo
     return out
 
 
-def step_rows(
-    motion: Any, steps: FloatArray, n_poses: int, n: int, norm: Norm, box: FloatArray | None
-) -> tuple[list[list[Any]], list[FloatArray], int]:
-    r"""The step rows every SLP of the package shares, over the variables :math:`[x, u]`.
-
-    With the steps after a move :math:`D + Mx` (``motion`` M ``(N n, m)``, ``steps`` D
-    ``(N n,)``), the epigraph of the step cost, :math:`\pm(D + Mx) - u \le 0` with one bound
-    :math:`u_{ij}` per joint and step for p = 1 or one :math:`u_i` per step otherwise (∞), and,
-    with a per-step box, :math:`\pm(D + Mx) \le \Delta\theta`. M is the step-change operator
-    :math:`\delta_i - \delta_{i-1}` here and :math:`T_i\delta_i - T_{i-1}\delta_{i-1}` along the
-    self-motion tangents (:mod:`redres.solvers.self_motion.slp`).
-
-    Returns:
-        ``sparse.bmat`` rows ``[[M-block, u-block], ...]``, their right-hand sides, and the
-        number of u variables.
-    """
-    nd = n_poses * n
-    if norm == 1:
-        nu = nd
-        aux = sparse.identity(nd, format="csr")
-    else:
-        nu = n_poses
-        aux = sparse.csr_matrix(
-            (np.ones(nd), (np.arange(nd), np.repeat(np.arange(n_poses), n))), shape=(nd, nu)
-        )
-    blocks: list[list[Any]] = [[motion, -aux], [-motion, -aux]]
-    rhs = [-steps, steps]
-    if box is not None:
-        limit = np.tile(box, n_poses)
-        zeros = sparse.csr_matrix((nd, nu))
-        blocks += [[motion, zeros], [-motion, zeros]]
-        rhs += [limit - steps, limit + steps]
-    return blocks, rhs, nu
-
-
 def _solve_model(
     model: PoseModel,
+    motion: Any,
     start: FloatArray,
     path: FloatArray,
     norm: Norm,
@@ -220,16 +165,10 @@ def _solve_model(
     upper: FloatArray,
     box: FloatArray | None,
     radius: float,
-) -> tuple[FloatArray | None, float]:
+) -> tuple[FloatArray, float] | None:
     """The LP of the module docstring: the move ``(N, n)`` and the model's total."""
     n_poses, n = path.shape
-    nd = n_poses * n
     steps = np.diff(np.vstack([start, path]), axis=0).reshape(-1)  # D, (N*n,)
-    # S maps δ to the step changes δ_i - δ_(i-1) (δ_0 = 0).
-    eye = sparse.identity(nd, format="csr")
-    shift = sparse.eye(nd, nd, k=-n, format="csr")
-    s_op = (eye - shift).tocsr()
-    blocks, rhs, nu = step_rows(s_op, steps, n_poses, n, norm, box)
     pose_a, pose_b = [], []
     for i in range(n_poses):
         a, b = model.rows(i, path[i])
@@ -237,59 +176,30 @@ def _solve_model(
         keep = b <= np.sum(np.abs(a), axis=1) * radius
         pose_a.append(a[keep])
         pose_b.append(b[keep])
-    active = [np.ones(b.shape, bool) for b in pose_b]
-    base = sparse.bmat(blocks, format="csr")
-    base_rhs = np.concatenate(rhs)
     flat = path.reshape(-1)
     lo = np.maximum(-radius, np.tile(lower, n_poses) - flat)
     hi = np.minimum(radius, np.tile(upper, n_poses) - flat)
     lo, hi = np.minimum(lo, 0.0), np.maximum(hi, 0.0)
-    bounds = np.column_stack(
-        [np.concatenate([lo, np.zeros(nu)]), np.concatenate([hi, np.full(nu, np.inf)])]
-    )
-    c = np.concatenate([np.zeros(nd), np.ones(nu)])
-    for _ in range(_CUT_ROUNDS):
-        pose_block, pose_rhs = _pose_rows(pose_a, pose_b, active, n, nd + nu)
-        a_ub = sparse.vstack([base, pose_block], format="csr")
-        b_ub = np.concatenate([base_rhs, pose_rhs])
-        result = linprog(
-            c, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method=_LP_METHOD, options=_LP_OPTIONS
-        )
-        if result.status != 0:
-            return None, np.inf
-        delta = np.asarray(result.x[:nd]).reshape(n_poses, n)
-        added = False
-        for i in range(n_poses):
-            violated = (pose_a[i] @ delta[i] > pose_b[i] + 1e-12) & ~active[i]
-            if np.any(violated):
-                active[i] = active[i] | violated
-                added = True
-        if not added:
-            break
-    if result.status != 0:
-        return None, np.inf
-    return delta, float(result.fun)
+    rows = [(_pose_rows(pose_a, pose_b, n, n_poses * n), np.concatenate(pose_b))]
+    # Interior point (with HiGHS's crossover to a vertex), presolve off: on ur5-seam's first LP
+    # (12,661 rows, 1,080 columns) 0.87 s against 1.7-2.7 s for the simplex variants.
+    found = solve_step_lp(motion, steps, (n_poses, n), norm, box, rows, lo, hi, interior_point=True)
+    if found is None:
+        return None
+    return found[0].reshape(n_poses, n), found[1]
 
 
-def _pose_rows(
-    pose_a: list[FloatArray],
-    pose_b: list[FloatArray],
-    active: list[np.ndarray],
-    n: int,
-    width: int,
-) -> tuple[Any, FloatArray]:
-    """The active pose rows as one sparse block ``(m, width)`` (pose i on columns i*n..)."""
-    rows, cols, vals, rhs = [], [], [], []
+def _pose_rows(pose_a: list[FloatArray], pose_b: list[FloatArray], n: int, width: int) -> Any:
+    """The pose rows as one sparse block ``(m, width)`` (pose i on columns i*n..), every entry
+    of each A_i stored."""
+    rows, cols, vals = [], [], []
     offset = 0
-    for i, (a, b, on) in enumerate(zip(pose_a, pose_b, active, strict=True)):
-        a, b = a[on], b[on]
+    for i, (a, b) in enumerate(zip(pose_a, pose_b, strict=True)):
         r_idx, c_idx = np.nonzero(np.ones_like(a, dtype=bool))
         rows.append(r_idx + offset)
         cols.append(c_idx + i * n)
         vals.append(a.reshape(-1))
-        rhs.append(b)
-        offset += a.shape[0]
-    block = sparse.csr_matrix(
+        offset += b.shape[0]
+    return sparse.csr_matrix(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(offset, width)
     )
-    return block, np.concatenate(rhs)

@@ -15,25 +15,30 @@ along the self-motion, so every clearance the problem defines is covered). The m
 
 (:math:`D_i` the current wrapped steps, :math:`\delta_0 = 0`, and the per-step box as linear
 rows when imposed) is a linear programme for p = 1 (one bound :math:`u_{ij} \ge |\cdot|` per joint
-and step) and p = ∞ (one per step), solved by HiGHS. The step is accepted if the exact total
-decreases (the trust radius Δ grows when the model predicted well and shrinks otherwise); a
-pose whose new configuration violates a constraint halves its own step until it is feasible,
-so every accepted path is feasible. Vertices of the LP put joints exactly at rest, which is
-where the 1-norm optimum lies and which a grid can only approximate.
+and step) and p = ∞ (one per step), solved by HiGHS in the trust-region loop of
+:mod:`~redres.solvers.refine.trust_region` (M built from the tangents). The step is accepted if
+the exact total decreases; a pose whose new configuration violates a constraint bisects its own
+step until it is feasible, so every accepted path is feasible. Vertices of the LP put joints
+exactly at rest, which is where the 1-norm optimum lies and which a grid can only approximate.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import sparse
-from scipy.optimize import linprog
 
 from redres.core.robot import FloatArray
 from redres.solvers.global_path.graph import StepCost
-from redres.solvers.refine.slp import step_rows
+from redres.solvers.refine.trust_region import (
+    Stop,
+    solve_step_lp,
+    tangent_step_operator,
+    trust_region,
+)
 
 _STATIONARY = 1e-9
 """Predicted decrease [rad] below which the path counts as stationary: the LP is solved to
@@ -104,34 +109,25 @@ def refine_path(
     q, _, feasible, _ = model.evaluate(s[:, None, :])
     frozen = ~feasible[:, 0]
     q = np.where(frozen[:, None], q_start, q[:, 0])
-    total = model.total(q)
     evaluations = n_poses
-    iterations = 0
-    while radius >= tolerance and iterations < max_iterations:
-        iterations += 1
-        tangent, clear, grad, usable = _linearise(model, s)
-        usable &= ~frozen
+
+    def linear_model(state: tuple[FloatArray, FloatArray], trust: float) -> Any:
+        nonlocal evaluations
+        tangent, clear, grad, usable = _linearise(model, state[0])
         evaluations += n_poses * (2 * r + 1)
-        delta, predicted = _solve_model(model, q, tangent, clear, grad, usable, radius)
-        if delta is None:
-            radius *= 0.25
-            continue
-        if predicted <= _STATIONARY:
-            break  # the model has no descent within the trust region: a stationary point
-        trial_s, trial_q, count = _feasible_step(model, s, delta)
-        trial_q = np.where(frozen[:, None], q, trial_q)
+        found = _solve_model(model, state[1], tangent, clear, grad, usable & ~frozen, trust)
+        return None if found is None else (found[0].reshape(n_poses, r), found[1])
+
+    def feasible_move(state: tuple[FloatArray, FloatArray], delta: FloatArray) -> Any:
+        nonlocal evaluations
+        trial_s, trial_q, count = _feasible_step(model, state[0], delta)
+        trial_q = np.where(frozen[:, None], state[1], trial_q)
         evaluations += count
-        trial_total = model.total(trial_q)
-        actual = total - trial_total
-        if actual > 0.0:
-            s, q, total = trial_s, trial_q, trial_total
-            if actual >= 0.75 * predicted:
-                radius *= 2.0
-            elif actual < 0.25 * predicted:
-                radius *= 0.5
-        else:
-            radius *= 0.25
-    return Refined(s, q, total, iterations, evaluations)
+        return (trial_s, trial_q), model.total(trial_q)
+
+    stop = Stop(radius, tolerance, max_iterations, _STATIONARY)
+    end = trust_region((s, q), model.total(q), linear_model, feasible_move, stop)
+    return Refined(end.state[0], end.state[1], end.total, end.programs, evaluations)
 
 
 def _linearise(
@@ -158,61 +154,31 @@ def _solve_model(
     grad: FloatArray,
     usable: np.ndarray,
     radius: float,
-) -> tuple[FloatArray | None, float]:
-    """Solve the LP model; return the step ``(N, r)`` and the predicted decrease."""
+) -> tuple[FloatArray, float] | None:
+    """Solve the LP model: the step ``(N r,)`` and the model's total."""
     n_poses, n, r = tangent.shape
     previous = np.concatenate([model.start[None, :], q[:-1]], axis=0)
     steps = model.cost.difference(q, previous)  # (N, n)
     n_delta = n_poses * r
-    # Rows (i, j): D_ij + T_i δ_i − T_(i−1) δ_(i−1), as a sparse matrix over δ.
-    row = np.arange(n_poses * n).reshape(n_poses, n)
-    rows = [np.repeat(row[..., None], r, axis=2).ravel()]
-    cols = [(np.arange(n_poses)[:, None, None] * r + np.arange(r)).repeat(n, axis=1).ravel()]
-    vals = [tangent.ravel()]
-    if n_poses > 1:
-        rows.append(np.repeat(row[1:, :, None], r, axis=2).ravel())
-        cols.append(
-            ((np.arange(n_poses - 1)[:, None, None]) * r + np.arange(r)).repeat(n, axis=1).ravel()
-        )
-        vals.append(-tangent[:-1].ravel())
-    motion = sparse.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-        shape=(n_poses * n, n_delta),
-    )
-    blocks, rhs, n_u = step_rows(motion, steps.ravel(), n_poses, n, model.cost.norm, model.cost.box)
+    rows: list[tuple[Any, FloatArray]] = []
     if clear.shape[1]:
         c = clear.shape[1]
         g_rows = np.repeat(np.arange(n_poses * c), r)
         g_cols = (np.arange(n_poses)[:, None, None] * r + np.arange(r)).repeat(c, axis=1).ravel()
         gmat = sparse.csr_matrix((-grad.ravel(), (g_rows, g_cols)), shape=(n_poses * c, n_delta))
-        blocks.append([gmat, sparse.csr_matrix((n_poses * c, n_u))])
-        rhs.append((clear - model.min_distance).ravel())
+        rows.append((gmat, (clear - model.min_distance).ravel()))
     finite = np.isfinite(model.lower) | np.isfinite(model.upper)
     if np.any(finite):
         tmat = sparse.block_diag(list(tangent), format="csr")  # (N n, N r)
-        zero_u = sparse.csr_matrix((n_poses * n, n_u))
-        blocks += [[tmat, zero_u], [-tmat, zero_u]]
         upper = np.where(np.isfinite(model.upper), model.upper, 1e9)
         lower = np.where(np.isfinite(model.lower), model.lower, -1e9)
-        rhs += [(upper - q).ravel(), (q - lower).ravel()]
-    a_ub = sparse.bmat(blocks, format="csr")
-    b_ub = np.concatenate(rhs)
+        rows += [(tmat, (upper - q).ravel()), (-tmat, (q - lower).ravel())]
     half = np.where(np.repeat(usable, r), radius, 0.0)
-    bounds = np.concatenate(
-        [np.stack([-half, half], axis=1), np.tile([0.0, np.inf], (n_u, 1))], axis=0
+    motion = tangent_step_operator(tangent)
+    cost = model.cost
+    return solve_step_lp(
+        motion, steps.ravel(), (n_poses, n), cost.norm, cost.box, rows, -half, half
     )
-    objective = np.concatenate([np.zeros(n_delta), np.ones(n_u)])
-    found = linprog(
-        objective,
-        A_ub=a_ub,
-        b_ub=b_ub,
-        bounds=bounds,
-        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
-    )
-    if found.status != 0:
-        return None, 0.0
-    current = float(np.sum(model.cost(q, previous)))
-    return found.x[:n_delta].reshape(n_poses, r), current - float(found.fun)
 
 
 def _feasible_step(
