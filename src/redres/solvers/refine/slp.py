@@ -1,7 +1,8 @@
 r"""Whole-path refinement inside the pose tolerance: sequential linear programming.
 
-Every pose at once: with the start :math:`q_0` fixed and the steps
-:math:`D_i = q_i - q_{i-1}` of the current path, the model of a move :math:`\delta` is
+Every pose at once, the start :math:`q_0` fixed, by moves δ in joint space: with the steps
+:math:`D_i = q_i - q_{i-1}` of the current path, the model (:mod:`~.trust_region`, T the
+identity) is
 
 .. math::
 
@@ -12,14 +13,10 @@ Every pose at once: with the start :math:`q_0` fixed and the steps
 
 with :math:`A_i\delta \le b_i` each pose's linear model of its constraints (pose tolerance,
 clearance; :mod:`~redres.solvers.refine.models`, an inner approximation where the true set is
-round), :math:`\delta_0 = 0`. For p = 1 one bound :math:`u_{ij} \ge |\cdot|` per joint and
-step, for p = ∞ one per step: a sparse linear programme (HiGHS) whose size grows linearly
-with N, in the trust-region loop of :mod:`~redres.solvers.refine.trust_region` (the tangent
-map the identity). A move is tried on the true constraints: a pose that fails them halves its
+round), :math:`\delta_0 = 0`. A pose that fails its true constraints after a move halves its
 own :math:`\delta_i` (4 times at most, then keeps its configuration), and the move is accepted
-only if every pose is feasible (and the box holds) and the true total decreases. So the result
-is never worse than the start and never infeasible; a start that is not feasible is returned
-unchanged.
+only if the box holds and the true total decreases. So the result is never worse than the
+start and never infeasible; a start that is not feasible is returned unchanged.
 """
 
 from __future__ import annotations
@@ -42,8 +39,6 @@ from redres.solvers.refine.trust_region import (
 _RADIUS0 = 0.05
 """First trust radius [rad]."""
 _MIN_RADIUS = 1e-9
-_STATIONARY = 1e-9
-"""Predicted decrease [rad] below which the path counts as stationary."""
 _HALVINGS = 4
 _CONVERGED = 1e-4
 _WINDOW = 4
@@ -123,7 +118,7 @@ def refine_path(
         ok = _box_ok(start, candidate, box)
         return candidate, path_total(start, candidate, norm) if ok else np.inf
 
-    stop = Stop(_RADIUS0, _MIN_RADIUS, iterations, _STATIONARY, _WINDOW, _CONVERGED)
+    stop = Stop(_RADIUS0, _MIN_RADIUS, iterations, window=_WINDOW, converged=_CONVERGED)
     end = trust_region(path, total, linear_model, feasible_move, stop)
     return Refinement(end.state, total, end.total, end.programs, end.accepted, end.message)
 

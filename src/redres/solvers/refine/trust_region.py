@@ -1,30 +1,25 @@
 r"""The trust-region loop of sequential linear programming, and its linear programme.
 
-Every SLP of the package minimises a path's total step cost :math:`\sum_i \|D_i\|_p` (p = 1 or
-∞) by moves :math:`\delta` of its variables. Around the current path the steps after a move are
-linear, :math:`D + M\delta`, with M the step-change operator: :math:`\delta_i - \delta_{i-1}` for
-moves in joint space (the tangent map :math:`T_i` the identity), :math:`T_i\delta_i -
-T_{i-1}\delta_{i-1}` along tangents :math:`T_i = \partial q_i/\partial s_i` of a parametrised
-path. The model
+Every SLP of the package lowers a path's total step cost :math:`\sum_i \|D_i\|_p` (p = 1 or ∞)
+by moves δ of its variables, the steps after a move linear in δ: :math:`D + M\delta` with the
+step-change operator M, :math:`T_i\delta_i - T_{i-1}\delta_{i-1}` (:math:`\delta_0 = 0`) for
+tangents :math:`T_i = \partial q_i/\partial s_i` of a parametrised path, :math:`\delta_i -
+\delta_{i-1}` in joint space (T the identity). :func:`solve_step_lp` solves (HiGHS)
 
 .. math::
 
     \min_{\delta, u} \sum u \quad\text{s.t.}\quad \pm(D + M\delta) \le u,\;
     [\pm(D + M\delta) \le \Delta\theta,]\; A\delta \le b,\; lo \le \delta \le hi
 
-(:func:`solve_step_lp`: one bound :math:`u_{ij}` per joint and step for p = 1, one
-:math:`u_i` per step for ∞; :math:`A\delta \le b` the caller's linear constraints, ``lo, hi``
-its trust box :math:`|\delta| \le \Delta` with its bounds) is solved by HiGHS.
-
-:func:`trust_region` is the loop around it. The model's optimum :math:`m` predicts the decrease
-:math:`t - m` of the true total t; the caller's move rule makes the move feasible (each caller
-halves or bisects a pose's move until its true constraints hold) and gives the true total of
-the result; the move is accepted only if that total decreases, and the trust radius Δ doubles
-when the ratio of actual to predicted decrease exceeds 0.75, halves below 0.25, and falls to a
-quarter after a rejected move or an infeasible model. The loop stops when the predicted
-decrease is below ``stationary`` (a stationary point of the model), Δ falls below
-``min_radius``, after ``programs`` linear programmes, or (optional) once the last ``window``
-accepted moves gained less than ``converged`` together.
+with one bound :math:`u_{ij}` per joint and step for p = 1, one :math:`u_i` per step for ∞,
+the per-step box Δθ when imposed, the caller's linear constraints :math:`A\delta \le b` and its
+bounds with the trust box :math:`|\delta| \le \Delta`. In :func:`trust_region` the model's
+optimum m predicts the decrease t - m of the true total t; the caller's rule makes the move
+feasible (halving or bisecting a pose's move) and gives its true total; the move is accepted
+only if that decreases, and Δ doubles when actual / predicted > 0.75, halves below 0.25, and
+is quartered after a rejected move or an infeasible model. The loop stops on a predicted
+decrease below ``stationary``, Δ below ``min_radius``, ``programs`` linear programmes, or
+(optional) the last ``window`` accepted moves gaining less than ``converged`` together.
 """
 
 from __future__ import annotations
@@ -43,27 +38,17 @@ from redres.core.robot import FloatArray
 State = TypeVar("State")
 
 _TOLERANCES = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
-"""HiGHS feasibility tolerances: the moves are ~1e-3 rad and the predictions ~1e-9 rad."""
 
 
 @dataclass(frozen=True)
 class Stop:
-    """When :func:`trust_region` stops (module docstring).
-
-    Attributes:
-        radius: first trust radius Δ [rad].
-        min_radius: stop once Δ falls below it [rad].
-        programs: most linear programmes solved.
-        stationary: stop once the predicted decrease falls below it [rad].
-        window: with ``converged``, stop once the last ``window`` accepted moves gained less
-            than ``converged`` [rad] together; ``None``: no such test.
-        converged: see ``window`` [rad].
-    """
+    """When :func:`trust_region` stops (module docstring): the first trust radius Δ and the
+    tests, all [rad] but ``programs`` and ``window`` (``None``: no window test)."""
 
     radius: float
     min_radius: float
     programs: int
-    stationary: float = 1e-9
+    stationary: float = 1e-9  # the LP's feasibility tolerances are 1e-10 over ~10³ rows
     window: int | None = None
     converged: float = 0.0
 
@@ -90,13 +75,10 @@ def trust_region(
     """The loop of the module docstring from ``state`` of true total ``total`` [rad].
 
     Args:
-        state: the current iterate (what ``model`` and ``move`` read).
-        total: its true total.
         model: ``model(state, radius)``: the LP's move within the trust radius and the model's
             optimum (the predicted total), or ``None`` when the LP has no solution.
         move: ``move(state, delta)``: the state after the move made feasible by the caller's
             rule, and its true total (``inf`` when it breaks a constraint the rule cannot).
-        stop: the stopping rules.
     """
     radius, programs, accepted = stop.radius, 0, 0
     history = [total]
@@ -169,39 +151,6 @@ def tangent_step_operator(tangent: FloatArray) -> Any:
     )
 
 
-def step_rows(
-    motion: Any, steps: FloatArray, n_poses: int, n: int, norm: Norm, box: FloatArray | None
-) -> tuple[list[list[Any]], list[FloatArray], int]:
-    r"""The step rows of the module docstring over the variables :math:`[\delta, u]`.
-
-    With the steps after a move :math:`D + M\delta` (``motion`` M ``(N n, m)``, ``steps`` D
-    ``(N n,)``), the epigraph of the step cost, :math:`\pm(D + M\delta) - u \le 0` with one bound
-    :math:`u_{ij}` per joint and step for p = 1 or one :math:`u_i` per step otherwise (∞), and,
-    with a per-step box, :math:`\pm(D + M\delta) \le \Delta\theta`.
-
-    Returns:
-        ``sparse.bmat`` rows ``[[M-block, u-block], ...]``, their right-hand sides, and the
-        number of u variables.
-    """
-    nd = n_poses * n
-    if norm == 1:
-        nu = nd
-        aux = sparse.identity(nd, format="csr")
-    else:
-        nu = n_poses
-        aux = sparse.csr_matrix(
-            (np.ones(nd), (np.arange(nd), np.repeat(np.arange(n_poses), n))), shape=(nd, nu)
-        )
-    blocks: list[list[Any]] = [[motion, -aux], [-motion, -aux]]
-    rhs = [-steps, steps]
-    if box is not None:
-        limit = np.tile(box, n_poses)
-        zeros = sparse.csr_matrix((nd, nu))
-        blocks += [[motion, zeros], [-motion, zeros]]
-        rhs += [limit - steps, limit + steps]
-    return blocks, rhs, nu
-
-
 def solve_step_lp(
     motion: Any,
     steps: FloatArray,
@@ -217,12 +166,10 @@ def solve_step_lp(
 
     Args:
         motion: M ``(N n, m)`` (:func:`joint_step_operator`, :func:`tangent_step_operator`).
-        steps: D ``(N n,)`` [rad].
-        shape: ``(N, n)``, poses and joints.
-        norm: p (1 or ``"inf"``).
+        steps: D ``(N n,)`` [rad] of a path of ``shape`` ``(N, n)``.
         box: per-step box half-widths ``(n,)`` [rad], or ``None``.
-        constraints: the caller's rows ``(A, b)``, A sparse ``(k, m)``: :math:`A\delta \le b`.
-        lower, upper: ``(m,)`` bounds of δ (the trust box with the caller's bounds).
+        constraints: rows ``(A, b)``, A sparse ``(k, m)``: :math:`A\delta \le b`.
+        lower, upper: ``(m,)`` bounds of δ [rad].
         interior_point: HiGHS's interior point (with crossover, presolve off) instead of the
             solver HiGHS picks.
 
@@ -231,8 +178,22 @@ def solve_step_lp(
         programme has no solution.
     """
     n_poses, n = shape
-    m = motion.shape[1]
-    blocks, rhs, nu = step_rows(motion, steps, n_poses, n, norm, box)
+    nd, m = motion.shape
+    if norm == 1:  # one u per joint and step
+        nu = nd
+        aux = sparse.identity(nd, format="csr")
+    else:  # one u per step
+        nu = n_poses
+        aux = sparse.csr_matrix(
+            (np.ones(nd), (np.arange(nd), np.repeat(np.arange(n_poses), n))), shape=(nd, nu)
+        )
+    blocks: list[list[Any]] = [[motion, -aux], [-motion, -aux]]
+    rhs = [-steps, steps]
+    if box is not None:
+        limit = np.tile(box, n_poses)
+        zeros = sparse.csr_matrix((nd, nu))
+        blocks += [[motion, zeros], [-motion, zeros]]
+        rhs += [limit - steps, limit + steps]
     for a, b in constraints:
         blocks.append([a, sparse.csr_matrix((a.shape[0], nu))])
         rhs.append(b)

@@ -13,12 +13,10 @@ along the self-motion, so every clearance the problem defines is covered). The m
     \quad\text{s.t.}\quad d_{ik} + G_{ik}\delta_i \ge d_0,\;
     q_{lo} \le q_i + T_i\delta_i \le q_{hi},\; |\delta_i| \le \Delta
 
-(:math:`D_i` the current wrapped steps, :math:`\delta_0 = 0`, and the per-step box as linear
-rows when imposed) is a linear programme for p = 1 (one bound :math:`u_{ij} \ge |\cdot|` per joint
-and step) and p = ∞ (one per step), solved by HiGHS in the trust-region loop of
-:mod:`~redres.solvers.refine.trust_region` (M built from the tangents). The step is accepted if
-the exact total decreases; a pose whose new configuration violates a constraint bisects its own
-step until it is feasible, so every accepted path is feasible. Vertices of the LP put joints
+(:math:`D_i` the current wrapped steps, :math:`\delta_0 = 0`, the per-step box when imposed)
+is the linear programme of :mod:`~redres.solvers.refine.trust_region` with M built from the
+tangents. A pose whose new configuration violates a constraint bisects its own step until it
+is feasible, so every accepted path is feasible. Vertices of the LP put joints
 exactly at rest, which is where the 1-norm optimum lies and which a grid can only approximate.
 """
 
@@ -39,10 +37,6 @@ from redres.solvers.refine.trust_region import (
     tangent_step_operator,
     trust_region,
 )
-
-_STATIONARY = 1e-9
-"""Predicted decrease [rad] below which the path counts as stationary: the LP is solved to
-feasibility tolerances of 1e-10 over ~10³ rows, so smaller predictions are noise."""
 
 _FD_STEP = 1e-6
 """Central-difference step along the self-motion [rad]: truncation ~1e-12, rounding ~1e-10."""
@@ -125,7 +119,7 @@ def refine_path(
         evaluations += count
         return (trial_s, trial_q), model.total(trial_q)
 
-    stop = Stop(radius, tolerance, max_iterations, _STATIONARY)
+    stop = Stop(radius, tolerance, max_iterations)
     end = trust_region((s, q), model.total(q), linear_model, feasible_move, stop)
     return Refined(end.state[0], end.state[1], end.total, end.programs, evaluations)
 
