@@ -23,6 +23,7 @@ from redres.methods.registry import (
     register,
     require_extras,
     resolve,
+    sequential_method,
     when_asked,
 )
 
@@ -43,5 +44,6 @@ __all__ = [
     "register",
     "require_extras",
     "resolve",
+    "sequential_method",
     "when_asked",
 ]

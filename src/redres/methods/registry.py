@@ -12,6 +12,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from redres.core.kinds import kind_label
 from redres.core.plan import OptionsSource, RunPlan
 from redres.core.problem import Problem
@@ -19,6 +21,7 @@ from redres.core.result import Result
 from redres.errors import MissingExtraError, UnknownNameError, UnsupportedRobotError
 from redres.extras import Extra
 from redres.methods.options import build_options
+from redres.methods.sequential import StepSolver, solve_sequential
 
 
 @dataclass(frozen=True)
@@ -29,11 +32,18 @@ class RunSettings:
         seed: seed of the ``numpy.random.Generator`` handed to the method.
         keep_going: carry on past a pose that cannot be met.
         on_step: called with the partial result after each pose (sequential methods).
+        use_box: impose the per-step box: the run plan's ``imposes_step_box``, which the
+            method's :data:`StepBoxRule` decided from its options.
     """
 
     seed: int = 0
     keep_going: bool = False
     on_step: Callable[[Result], None] | None = None
+    use_box: bool = True
+
+
+Runner = Callable[[Any, Any, RunSettings], Result]
+"""A method's entry point ``(problem, options, settings)``."""
 
 
 StepBoxRule = Callable[[Any], bool]
@@ -77,15 +87,15 @@ class Method:
 
     name: str
     options_type: type
-    run: Callable[[Any, Any, RunSettings], Result]
+    run: Runner
     summary: str
     kinds: frozenset[str] = frozenset({"planar"})
     extras: tuple[Extra, ...] = ()
     step_box: StepBoxRule = always
-    kind_runs: Mapping[str, Callable[[Any, Any, RunSettings], Result]] = field(default_factory=dict)
+    kind_runs: Mapping[str, Runner] = field(default_factory=dict)
     ahead_of_time: Callable[[], object] | None = None
 
-    def runner_for(self, kind: str) -> Callable[[Any, Any, RunSettings], Result]:
+    def runner_for(self, kind: str) -> Runner:
         """The entry point for problems of ``kind``: its own where the method registered one
         (``kind_runs``), else ``run``."""
         return self.kind_runs.get(kind, self.run)
@@ -102,6 +112,27 @@ class Method:
     def takes(self, kind: str) -> bool:
         """Whether the method solves robots of ``kind``."""
         return kind in self.kinds
+
+
+def sequential_method(
+    name: str, make_solver: Callable[[Any, Any, np.random.Generator], StepSolver]
+) -> Runner:
+    """The runner of a per-pose method: the step solver ``make_solver(problem, options, rng)``
+    pose after pose (:func:`~redres.methods.sequential.solve_sequential`), with the run's seed
+    (``rng = numpy.random.default_rng(seed)``), keep-going, callback and step box."""
+
+    def run(problem: Any, options: Any, settings: RunSettings) -> Result:
+        solver = make_solver(problem, options, np.random.default_rng(settings.seed))
+        return solve_sequential(
+            problem,
+            solver,
+            name,
+            keep_going=settings.keep_going,
+            use_box=settings.use_box,
+            on_step=settings.on_step,
+        )
+
+    return run
 
 
 METHODS: dict[str, Method] = {}
@@ -235,7 +266,7 @@ def resolve(
             f"{type(problem).__name__}; redres.run_scenario(scenario) runs a scenario as a whole"
         )
     check_method_kind(plan.method, problem.kind)
-    settings = RunSettings(plan.seed, plan.keep_going, on_step)
+    settings = RunSettings(plan.seed, plan.keep_going, on_step, plan.imposes_step_box)
     result = spec.runner_for(problem.kind)(problem, plan.options, settings)
     return dataclasses.replace(result, plan=plan)
 

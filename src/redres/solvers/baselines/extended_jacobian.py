@@ -47,12 +47,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from redres.core.problem import Problem, StepProblem
-from redres.core.result import Result
+from redres.core.problem import StepProblem
 from redres.core.robot import FloatArray
 from redres.errors import OptionError
-from redres.methods.registry import Method, RunSettings, never, register
-from redres.methods.sequential import StepOutcome, solve_sequential
+from redres.methods.registry import Method, never, register, sequential_method
+from redres.methods.sequential import StepOutcome
 from redres.solvers.baselines.gradient_projection import influence_of
 from redres.solvers.baselines.gradients import clearance_jacobian, task_error, task_jacobian
 from redres.solvers.baselines.potential import repulsive_potential
@@ -195,25 +194,13 @@ class ExtendedJacobianStepSolver:
         )
 
 
-def run_extended_jacobian(
-    problem: Problem, options: ExtendedJacobianOptions, settings: RunSettings
-) -> Result:
-    """EJM pose after pose, without the per-step box."""
-    return solve_sequential(
-        problem,
-        ExtendedJacobianStepSolver(options),
-        "extended_jacobian",
-        keep_going=settings.keep_going,
-        use_box=False,
-        on_step=settings.on_step,
-    )
-
-
 register(
     Method(
         "extended_jacobian",
         ExtendedJacobianOptions,
-        run_extended_jacobian,
+        sequential_method(
+            "extended_jacobian", lambda problem, options, rng: ExtendedJacobianStepSolver(options)
+        ),
         "Extended Jacobian Method: task plus null-space stationarity of a step-and-obstacle "
         "criterion, Newton per pose (no per-step box)",
         kinds=frozenset({"planar", "urdf"}),

@@ -31,13 +31,12 @@ from typing import Any
 import numpy as np
 
 from redres.core.limits import require_option_cap
-from redres.core.problem import Problem, StepProblem
-from redres.core.result import Result
+from redres.core.problem import StepProblem
 from redres.core.robot import FloatArray
 from redres.errors import MissingExtraError, OptionError
 from redres.extras import GA
-from redres.methods.registry import Method, RunSettings, register
-from redres.methods.sequential import StepOutcome, solve_sequential
+from redres.methods.registry import Method, register, sequential_method
+from redres.methods.sequential import StepOutcome
 
 
 @dataclass(frozen=True)
@@ -153,23 +152,11 @@ class GeneticStepSolver:
         )
 
 
-def run_genetic(problem: Problem, options: GeneticOptions, settings: RunSettings) -> Result:
-    """GA pose after pose inside the per-step box; pymoo is imported here (extra ``ga``)."""
-    solver = GeneticStepSolver(options, np.random.default_rng(settings.seed))
-    return solve_sequential(
-        problem,
-        solver,
-        "genetic",
-        keep_going=settings.keep_going,
-        on_step=settings.on_step,
-    )
-
-
 register(
     Method(
         "genetic",
         GeneticOptions,
-        run_genetic,
+        sequential_method("genetic", lambda problem, options, rng: GeneticStepSolver(options, rng)),
         "genetic algorithm per pose (pymoo GA with feasibility rules; extra 'ga')",
         extras=(GA,),
     )

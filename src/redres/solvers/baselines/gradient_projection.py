@@ -42,11 +42,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from redres.core.problem import Problem, StepProblem
-from redres.core.result import Result
 from redres.core.robot import FloatArray
 from redres.errors import OptionError
-from redres.methods.registry import Method, RunSettings, never, register
-from redres.methods.sequential import StepOutcome, solve_sequential
+from redres.methods.registry import Method, never, register, sequential_method
+from redres.methods.sequential import StepOutcome
 from redres.solvers.baselines.gradients import (
     clearance_jacobian,
     null_space_projector,
@@ -165,25 +164,14 @@ def _below_d0(problem: Problem, q: FloatArray, d0: float) -> bool:
     return bool(clearance.size and np.min(clearance) < d0)
 
 
-def run_gradient_projection(
-    problem: Problem, options: GradientProjectionOptions, settings: RunSettings
-) -> Result:
-    """GPM pose after pose, without the per-step box."""
-    return solve_sequential(
-        problem,
-        GradientProjectionStepSolver(options),
-        "gradient_projection",
-        keep_going=settings.keep_going,
-        use_box=False,
-        on_step=settings.on_step,
-    )
-
-
 register(
     Method(
         "gradient_projection",
         GradientProjectionOptions,
-        run_gradient_projection,
+        sequential_method(
+            "gradient_projection",
+            lambda problem, options, rng: GradientProjectionStepSolver(options),
+        ),
         "Gradient Projection Method: pseudo-inverse plus a repulsive field in the null space "
         "(no per-step box)",
         kinds=frozenset({"planar", "urdf"}),

@@ -36,12 +36,11 @@ from typing import Any
 
 import numpy as np
 
-from redres.core.problem import Problem, StepProblem
-from redres.core.result import Result
+from redres.core.problem import StepProblem
 from redres.core.robot import FloatArray
 from redres.errors import OptionError
-from redres.methods.registry import Method, RunSettings, register
-from redres.methods.sequential import StepOutcome, solve_sequential
+from redres.methods.registry import Method, register, sequential_method
+from redres.methods.sequential import StepOutcome
 from redres.solvers.baselines.gradients import first_order, task_error, task_jacobian
 
 
@@ -203,22 +202,11 @@ class SlsqpStepSolver:
         return dq
 
 
-def run_slsqp(problem: Problem, options: SlsqpOptions, settings: RunSettings) -> Result:
-    """SLSQP pose after pose, inside the per-step box."""
-    return solve_sequential(
-        problem,
-        SlsqpStepSolver(options),
-        "slsqp",
-        keep_going=settings.keep_going,
-        on_step=settings.on_step,
-    )
-
-
 register(
     Method(
         "slsqp",
         SlsqpOptions,
-        run_slsqp,
+        sequential_method("slsqp", lambda problem, options, rng: SlsqpStepSolver(options)),
         "scipy SLSQP per pose on the same step problem as pattern search (analytic gradients)",
         kinds=frozenset({"planar", "urdf"}),
     )

@@ -25,11 +25,10 @@ import numpy as np
 
 from redres.core.angles import wrap_to_pi
 from redres.core.problem import Problem, StepProblem
-from redres.core.result import Result
 from redres.errors import UnsupportedRobotError
 from redres.extras import FAST
-from redres.methods.registry import Method, RunSettings, register, when_asked
-from redres.methods.sequential import StepOutcome, solve_sequential
+from redres.methods.registry import Method, register, sequential_method, when_asked
+from redres.methods.sequential import StepOutcome
 from redres.planar.robot import PlanarRobot
 from redres.solvers.pattern_search.options import PatternSearchOptions
 
@@ -87,32 +86,24 @@ class ReducedStepSolver:
         return StepOutcome(best_q, evaluations, iterations, message)
 
 
-def run_reduced(
-    problem: Problem, options: ReducedPatternSearchOptions, settings: RunSettings
-) -> Result:
-    """Solve pose after pose with the reduced direct search."""
+def _reduced_solver(
+    problem: Problem, options: ReducedPatternSearchOptions, rng: np.random.Generator
+) -> ReducedStepSolver:
+    """The step solver, for a planar arm of at least 4 joints only."""
     if not isinstance(problem.robot, PlanarRobot) or problem.n_joints < 4:
         raise UnsupportedRobotError(
             "reduced_pattern_search completes the last three joints in closed form: it needs "
             f"a planar arm of at least 4 joints (got {type(problem.robot).__name__} with "
             f"{problem.n_joints} joints)"
         )
-    solver = ReducedStepSolver(options, np.random.default_rng(settings.seed))
-    return solve_sequential(
-        problem,
-        solver,
-        "reduced_pattern_search",
-        keep_going=settings.keep_going,
-        use_box=options.use_step_box,
-        on_step=settings.on_step,
-    )
+    return ReducedStepSolver(options, rng)
 
 
 register(
     Method(
         "reduced_pattern_search",
         ReducedPatternSearchOptions,
-        run_reduced,
+        sequential_method("reduced_pattern_search", _reduced_solver),
         "pattern search over the n-3 redundant joints, the rest in closed form (exact task)",
         extras=(FAST,),
         step_box=when_asked,
