@@ -33,12 +33,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from redres.core.limits import require_option_cap
-from redres.core.result import Result, Status, StepRecord, all_met_message
+from redres.core.result import Result
 from redres.core.robot import FloatArray
 from redres.errors import OptionError
 from redres.extras import URDF
+from redres.methods.path_result import path_result
 from redres.methods.registry import Method, RunSettings, register
-from redres.methods.sequential import StepOutcome, describe_step
+from redres.methods.sequential import StepOutcome
 from redres.spatial.rotations import quaternion_to_matrix
 
 if TYPE_CHECKING:  # loaded with the first spatial problem, not with redres
@@ -224,37 +225,24 @@ def _run_with_joint(
         if fine_last < problem.n_poses:  # cannot happen with the old path in the tube
             break
         layer_q, layer_ok, path = refined[0], refined[1], fine_path
-    trajectory = [np.asarray(problem.initial_joints, dtype=float)]
-    records: list[StepRecord] = []
-    for i, s in enumerate(path):
-        q = layer_q[i][s]
-        step = problem.step(i + 1, trajectory[-1], use_box=True)
-        outcome = StepOutcome(q, layer_evals[i], options.ik_iterations)
-        records.append(describe_step(step, outcome, layer_time[i]))
-        trajectory.append(q)
-    status, failed = Status.SUCCESS, None
-    message = all_met_message(problem.n_poses)
+    rows = [layer_q[i][s] for i, s in enumerate(path)]
+    outcomes = [StepOutcome(q, layer_evals[i], options.ik_iterations) for i, q in enumerate(rows)]
+    unreached = ""
     if last < problem.n_poses:
-        status, failed = Status.INFEASIBLE, last + 1
-        message = (
-            f"pose {failed}: no sampled configuration of joint {joint} "
-            f"reaches it from pose {last} (feasible nodes: {int(layer_ok[last].sum())} of "
-            f"{options.samples})"
+        unreached = (
+            f"no sampled configuration of joint {joint} reaches it from pose {last} "
+            f"(feasible nodes: {int(layer_ok[last].sum())} of {options.samples})"
         )
-    elif not all(record.met for record in records):
-        status = Status.INFEASIBLE
-        failed = next(record.pose for record in records if not record.met)
-        message = f"pose {failed}: {records[failed - 1].message}"
-    return Result(
-        method="sampled_dynamic_programming",
-        trajectory=np.array(trajectory),
-        steps=tuple(records),
-        status=status,
-        message=message,
-        n_poses=problem.n_poses,
-        failed_pose=failed,
-        function_evaluations=evaluations + sum(layer_evals),
-        wall_time_s=time.perf_counter() - start,
+    return path_result(
+        problem,
+        "sampled_dynamic_programming",
+        np.array([np.asarray(problem.initial_joints, dtype=float), *rows]),
+        use_box=True,
+        start_time=start,
+        evaluations=evaluations + sum(layer_evals),
+        outcomes=outcomes,
+        times_s=layer_time[: len(rows)],
+        unreached=unreached,
         info={
             "redundant_joint": joint,
             "grid": [float(lo), float(hi), options.samples],

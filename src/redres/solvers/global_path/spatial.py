@@ -42,10 +42,10 @@ import numpy as np
 
 from redres.core.angles import continuous_path
 from redres.core.problem import step_norm
-from redres.core.result import Result, Status, StepRecord, all_met_message
+from redres.core.result import Result, Status
 from redres.core.robot import FloatArray
+from redres.methods.path_result import path_result
 from redres.methods.registry import RunSettings
-from redres.methods.sequential import StepOutcome, describe_step
 from redres.solvers.global_path.graph import StepCost, layered_path
 from redres.solvers.global_path.layers import sample_layers
 from redres.solvers.self_motion.grid import band_table
@@ -268,38 +268,26 @@ def _result(
     start_time: float,
     evaluations: int,
 ) -> Result:
+    unreached = (
+        f"no sampled branch reaches it from pose {reached} "
+        f"(grid {info['grid']['samples_per_coordinate']}, all transitions tried"
+        f"{step_limit_note(problem)})"
+    )
     full = np.vstack([q0, trajectory.reshape(-1, problem.n_joints)])
-    share = (time.perf_counter() - start_time) / max(problem.n_poses, 1)
-    records: list[StepRecord] = []
-    for index in range(1, full.shape[0]):
-        step = problem.step(index, full[index - 1], use_box=options.use_step_box)
-        records.append(describe_step(step, StepOutcome(full[index], 0, 0), share))
-    failed = next((r.pose for r in records if not r.met), None)
-    message = all_met_message(problem.n_poses)
-    if failed is None and reached < problem.n_poses:
-        failed = reached + 1
-        message = (
-            f"pose {failed}: no sampled branch reaches it from pose {reached} "
-            f"(grid {info['grid']['samples_per_coordinate']}, all transitions tried"
-            f"{step_limit_note(problem)})"
-        )
-    elif failed is not None:
-        message = f"pose {failed}: {records[failed - 1].message}"
-    status = Status.SUCCESS if failed is None else Status.INFEASIBLE
-    if failed is None:
-        from redres.bounds import lower_bound_info
-
-        total = float(np.sum(np.abs(np.diff(full, axis=0))))
-        info["lower_bound"] = lower_bound_info(problem, total, options.gap, options.bound_time_s)
-    return Result(
-        method="dynamic_programming",
-        trajectory=full,
-        steps=tuple(records),
-        status=status,
-        message=message,
-        n_poses=problem.n_poses,
-        failed_pose=failed,
-        function_evaluations=evaluations,
-        wall_time_s=time.perf_counter() - start_time,
+    result = path_result(
+        problem,
+        "dynamic_programming",
+        full,
+        use_box=options.use_step_box,
+        start_time=start_time,
+        evaluations=evaluations,
+        unreached=unreached,
         info=info,
     )
+    if result.success:
+        from redres.bounds import lower_bound_info
+
+        total = result.total_displacement_l1
+        bound = lower_bound_info(problem, total, options.gap, options.bound_time_s)
+        result = dataclasses.replace(result, info={**info, "lower_bound": bound})
+    return dataclasses.replace(result, wall_time_s=time.perf_counter() - start_time)

@@ -14,11 +14,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from redres.core.problem import StepProblem
-from redres.core.result import Result, Status, StepRecord, all_met_message
+from redres.core.result import Result, Status, StepRecord
 from redres.core.robot import FloatArray
 from redres.extras import FAST_SELF_MOTION, IK
 from redres.methods.memory import dynamic_programming_bytes, require_memory
-from redres.methods.registry import Method, RunSettings, register, when_asked
+from redres.methods.path_result import path_result
+from redres.methods.registry import Method, RunSettings, register, sequential_method, when_asked
 from redres.methods.sequential import StepOutcome, describe_step, solve_sequential
 from redres.planar.problem import PlanarProblem
 from redres.planar.self_motion import SelfMotion, planar_self_motion
@@ -27,26 +28,18 @@ from redres.solvers.self_motion.options import DynamicProgrammingOptions, SelfMo
 
 if TYPE_CHECKING:  # the graph search (scipy's LP, Viterbi kernels) loads only when used
     from redres.solvers.global_path.planar import PathOutcome
+    from redres.solvers.self_motion.planar import SelfMotionStepSolver
 
 
-def run_self_motion(
-    problem: PlanarProblem, options: SelfMotionOptions, settings: RunSettings
-) -> Result:
-    """Pose after pose, the global minimiser of the step cost over the pose's self-motion."""
+def _self_motion_solver(
+    problem: PlanarProblem, options: SelfMotionOptions, rng: np.random.Generator
+) -> SelfMotionStepSolver:
+    """Per pose, the global minimiser of the step cost over the pose's self-motion."""
     # Imported here, as in the functions below: the compiled kernels (numba) load with the
     # first method that uses them, not with redres.
     from redres.solvers.self_motion.planar import SelfMotionStepSolver
 
-    motion = planar_self_motion(problem.robot, "self_motion")
-    solver = SelfMotionStepSolver(motion, options, np.random.default_rng(settings.seed))
-    return solve_sequential(
-        problem,
-        solver,
-        "self_motion",
-        keep_going=settings.keep_going,
-        use_box=options.use_step_box,
-        on_step=settings.on_step,
-    )
+    return SelfMotionStepSolver(planar_self_motion(problem.robot, "self_motion"), options, rng)
 
 
 def _check_memory(
@@ -108,49 +101,39 @@ def run_dynamic_programming(
         # Ctrl-C or SIGTERM: the best complete trajectory there is (the graph search's once it
         # has ended, else the sequential optimum), else the poses the seed solved.
         if phase != "the graph search" and path.unreachable_pose is None:
-            records = _records(problem, path, options, 0.0)
-            best = dataclasses.replace(
-                seed_result or _no_seed(problem),
-                trajectory=path.trajectory,
-                steps=tuple(records),
-                function_evaluations=seed_evaluations + path.evaluations,
+            best = path_result(
+                problem,
+                "dynamic_programming",
+                path.trajectory,
+                use_box=options.use_step_box,
+                start_time=start,
+                evaluations=seed_evaluations + path.evaluations,
+                times_s=0.0,
                 info={"resolution": _resolution(path, options), "total": path.total},
             )
             return _stopped(best, phase, "the graph search's path, unrefined", start)
         if seed_result is not None and seed_result.trajectory.shape[0] > 1:
             what = "the sequential optimum" if seed is not None else "the poses it solved"
             return _stopped(seed_result, phase, what, start)
-        return _stopped(_no_seed(problem), phase, "no pose", start)
-    records = _records(problem, path, options, (time.perf_counter() - start) / problem.n_poses)
-    failed = next((r.pose for r in records if not r.met), None)
-    status = Status.SUCCESS if failed is None else Status.INFEASIBLE
-    message = all_met_message(problem.n_poses) if failed is None else _failure(records, failed)
-    if failed is None:
-        info["lower_bound"] = _lower_bound(problem, path.trajectory, options, info)
-    return Result(
-        method="dynamic_programming",
-        trajectory=path.trajectory,
-        steps=tuple(records),
-        status=status,
-        message=message,
-        n_poses=problem.n_poses,
-        failed_pose=failed,
-        function_evaluations=evaluations,
-        wall_time_s=time.perf_counter() - start,
+        initial = np.asarray(problem.initial_joints, dtype=float)[None, :]
+        nothing = path_result(
+            problem, "dynamic_programming", initial, use_box=options.use_step_box, start_time=start
+        )
+        return _stopped(nothing, phase, "no pose", start)
+    result = path_result(
+        problem,
+        "dynamic_programming",
+        path.trajectory,
+        use_box=options.use_step_box,
+        start_time=start,
+        evaluations=evaluations,
+        attempt=_unreachable_record(problem, path, options),
         info=info,
     )
-
-
-def _no_seed(problem: PlanarProblem) -> Result:
-    """A result with no pose solved (the start only)."""
-    return Result(
-        method="dynamic_programming",
-        trajectory=np.asarray(problem.initial_joints, dtype=float)[None, :],
-        steps=(),
-        status=Status.INTERRUPTED,
-        message="",
-        n_poses=problem.n_poses,
-    )
+    if result.success:
+        bound = _lower_bound(problem, path.trajectory, options, info)
+        result = dataclasses.replace(result, info={**info, "lower_bound": bound})
+    return dataclasses.replace(result, wall_time_s=time.perf_counter() - start)
 
 
 def _stopped(result: Result, phase: str, what: str, start: float) -> Result:
@@ -286,32 +269,24 @@ def _resolution(path: PathOutcome, options: DynamicProgrammingOptions) -> dict[s
     }
 
 
-def _records(
-    problem: PlanarProblem, path: PathOutcome, options: DynamicProgrammingOptions, share_s: float
-) -> list[StepRecord]:
-    """Per-pose records checked like the sequential methods' (strict feasibility).
-
-    The search does not work pose by pose, so each pose is credited an equal share of the wall
-    time; evaluations are all in the result's total.
-    """
-    trajectory = path.trajectory
-    records = []
-    for index in range(1, trajectory.shape[0]):
-        step = problem.step(index, trajectory[index - 1], use_box=options.use_step_box)
-        records.append(describe_step(step, StepOutcome(trajectory[index], 0, 0), share_s))
-    if path.unreachable_pose is not None:
-        index = path.unreachable_pose
-        step = problem.step(index, trajectory[-1], use_box=options.use_step_box)
-        record = describe_step(step, _unreachable(problem, step, options), 0.0)
-        if record.met:  # feasible off the search's grid: the grid was too coarse for this pose
-            record = dataclasses.replace(
-                record,
-                met=False,
-                message=f"no feasible configuration on the search grid ({path.states_per_pose} "
-                "samples per pose); more samples may find one",
-            )
-        records.append(record)
-    return records
+def _unreachable_record(
+    problem: PlanarProblem, path: PathOutcome, options: DynamicProgrammingOptions
+) -> StepRecord | None:
+    """The record of the pose no path reaches (``None`` when the path is complete), checked
+    like the sequential methods' (strict feasibility)."""
+    if path.unreachable_pose is None:
+        return None
+    index = path.unreachable_pose
+    step = problem.step(index, path.trajectory[-1], use_box=options.use_step_box)
+    record = describe_step(step, _unreachable(problem, step, options), 0.0)
+    if record.met:  # feasible off the search's grid: the grid was too coarse for this pose
+        record = dataclasses.replace(
+            record,
+            met=False,
+            message=f"no feasible configuration on the search grid ({path.states_per_pose} "
+            "samples per pose); more samples may find one",
+        )
+    return record
 
 
 def _unreachable(
@@ -334,11 +309,6 @@ def _unreachable(
     best = np.unravel_index(int(np.argmin(samples.cost)), samples.cost.shape)
     within = "the step limit max_step_deg" if problem.max_step is not None else "the per-step box"
     return StepOutcome(samples.q[best], 0, 0, f"no path reaches this pose within {within}")
-
-
-def _failure(records: list[StepRecord], failed: int) -> str:
-    record = next(r for r in records if r.pose == failed)
-    return f"pose {failed}: {record.message}"
 
 
 def _run_spatial_self_motion(
@@ -371,7 +341,7 @@ register(
     Method(
         "self_motion",
         SelfMotionOptions,
-        run_self_motion,
+        sequential_method("self_motion", _self_motion_solver),
         "exact sequential optimum: per pose, the best configuration of the whole self-motion",
         kinds=frozenset({"planar", "urdf"}),
         extras=(FAST_SELF_MOTION, IK),

@@ -11,8 +11,9 @@ import time
 
 import numpy as np
 
-from redres.core.result import Result, Status
+from redres.core.result import Result
 from redres.core.robot import FloatArray
+from redres.methods.path_result import path_result
 from redres.methods.registry import RunSettings
 from redres.methods.sequential import solve_sequential
 from redres.solvers.self_motion.options import (
@@ -44,7 +45,7 @@ def run_spatial_self_motion(
         solver,
         "self_motion",
         keep_going=settings.keep_going,
-        use_box=options.use_step_box,
+        use_box=settings.use_box,
         on_step=settings.on_step,
     )
     info = {
@@ -72,15 +73,14 @@ def run_spatial_dynamic_programming(
     except KeyboardInterrupt:
         # Ctrl-C or SIGTERM before the path search ended (it keeps its own path after): no
         # complete trajectory of its own yet, so the folder says so and holds the start.
-        return Result(
-            method="dynamic_programming",
-            trajectory=np.asarray(problem.initial_joints, dtype=float)[None, :],
-            steps=(),
-            status=Status.INTERRUPTED,
-            message=f"interrupted during {phase}: no pose solved yet (0 of "
+        return path_result(
+            problem,
+            "dynamic_programming",
+            np.asarray(problem.initial_joints, dtype=float)[None, :],
+            use_box=options.use_step_box,
+            start_time=start,
+            interrupted=f"interrupted during {phase}: no pose solved yet (0 of "
             f"{problem.n_poses} poses)",
-            n_poses=problem.n_poses,
-            wall_time_s=time.perf_counter() - start,
             info={"interrupted_during": phase, "trajectory_from": "no pose"},
         )
     return dataclasses.replace(
