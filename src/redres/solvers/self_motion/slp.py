@@ -68,6 +68,10 @@ class PathModel:
         return float(np.sum(self.cost(q, previous)))
 
 
+_Path = tuple[FloatArray, FloatArray]
+"""The loop's state: parameters ``(N, r)`` and configurations ``(N, n)``."""
+
+
 @dataclass(frozen=True)
 class Refined:
     """Refined parameters ``(N, r)``, configurations ``(N, n)``, total, iterations, evaluations."""
@@ -105,14 +109,14 @@ def refine_path(
     q = np.where(frozen[:, None], q_start, q[:, 0])
     evaluations = n_poses
 
-    def linear_model(state: tuple[FloatArray, FloatArray], trust: float) -> Any:
+    def linear_model(state: _Path, trust: float) -> tuple[FloatArray, float] | None:
         nonlocal evaluations
         tangent, clear, grad, usable = _linearise(model, state[0])
         evaluations += n_poses * (2 * r + 1)
         found = _solve_model(model, state[1], tangent, clear, grad, usable & ~frozen, trust)
         return None if found is None else (found[0].reshape(n_poses, r), found[1])
 
-    def feasible_move(state: tuple[FloatArray, FloatArray], delta: FloatArray) -> Any:
+    def feasible_move(state: _Path, delta: FloatArray) -> tuple[_Path, float]:
         nonlocal evaluations
         trial_s, trial_q, count = _feasible_step(model, state[0], delta)
         trial_q = np.where(frozen[:, None], state[1], trial_q)
