@@ -179,8 +179,8 @@ def test_a_failed_run_piped_into_a_closed_reader_still_exits_1(tmp_path: Path) -
     path = tmp_path / "far.toml"
     path.write_text(text)
     argv = [sys.executable, "-m", "redres", "run", str(path), "--method", "gradient_projection"]
-    process = subprocess.Popen(
-        [*argv, "--out", str(tmp_path / "out")],
+    process = subprocess.Popen(  # the method's own failure: past the check before the solve
+        [*argv, "--out", str(tmp_path / "out"), "--no-check-reachability"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
     )

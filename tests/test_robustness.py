@@ -43,7 +43,10 @@ def unreachable_text() -> str:
 
 def test_unreachable_pose_stops_there_and_keeps_the_rest(tmp_path: Path, capsys) -> None:
     out = tmp_path / "out"
-    code = main(["run", str(write(tmp_path, unreachable_text())), "--out", str(out)])
+    # the method's own stop at the pose: the check before the solve would refuse the run
+    # (tests/test_reachability.py)
+    argv = ["run", str(write(tmp_path, unreachable_text())), "--out", str(out)]
+    code = main([*argv, "--no-check-reachability"])
     printed = capsys.readouterr().out
     assert code == 1
     assert (

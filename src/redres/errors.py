@@ -34,6 +34,15 @@ class ScenarioError(RedresError):
         super().__init__(f"{where}{key}: {problem}{got}")
 
 
+class UnreachablePoseError(RedresError):
+    """Some pose of the path is met by no configuration within the tolerance and the joint
+    limits (obstacles ignored), found before the solve; ``poses`` lists them (1-based)."""
+
+    def __init__(self, message: str, poses: tuple[int, ...]) -> None:
+        self.poses = poses
+        super().__init__(message)
+
+
 class UnknownNameError(RedresError, KeyError):
     """An unknown method, option or built-in name; the message lists the valid names."""
 

@@ -21,6 +21,7 @@ from redres.core.kinds import kind_of
 from redres.core.plan import RunPlan
 from redres.core.problem import Problem
 from redres.core.result import Result, Status
+from redres.errors import UnreachablePoseError
 from redres.methods.kernel_load import load_kernels, with_timings
 from redres.methods.registry import check_method_kind, plan_run, resolve
 from redres.results.atomic import write_bytes_atomic
@@ -29,6 +30,7 @@ from redres.results.scenario_copy import INPUTS, scenario_copy
 from redres.results.summary import summary_dict, summary_json
 from redres.results.trajectory import steps_csv, trajectory_csv
 from redres.scenario.model import Scenario
+from redres.scenario.reachability import Reachability, reachability
 from redres.verify import GrowingCheck, Verification, verify_result
 
 CHECKPOINT_INTERVAL_S = 1.0
@@ -166,6 +168,7 @@ def run_scenario(
     on_progress: Callable[[Result], None] | None = None,
     plan: RunPlan | None = None,
     on_stage: Callable[[str], None] | None = None,
+    check_reachability: bool | None = None,
 ) -> Run:
     """Solve ``scenario`` with ``method`` (default: the scenario's), verify, and write files.
 
@@ -180,12 +183,19 @@ def run_scenario(
 
     ``on_stage`` is told what runs next: ``loading`` (the robot, the kernels), ``solving``,
     ``verifying`` (for a progress log).
+
+    Unless ``check_reachability`` is false (default: the file's ``[solver]
+    check_reachability``, true), every pose is first checked to be reachable ignoring
+    obstacles (:mod:`redres.scenario.reachability`): an unreachable pose stops the run with
+    :class:`~redres.errors.UnreachablePoseError` before anything is written, unless the plan
+    keeps going, and then ``summary.json``'s ``reachability`` names the poses.
     """
     stage = on_stage or (lambda text: None)
     stage("loading")
     if plan is None:
         plan = plan_scenario_run(scenario, method, options, keep_going=keep_going)
     check_method_kind(plan.method, scenario.kind)  # refuse before any work
+    reach = reachable_or_stop(scenario, plan.keep_going, check_reachability)
     if scenario.timing is not None:  # a missing extra fails before the solve, not after it
         from redres.timing.parametrize import import_toppra
 
@@ -197,7 +207,28 @@ def run_scenario(
             inputs = kind_of(scenario).input_files(scenario)
             folder.check_inputs((scenario.source, scenario.poses_file, *(f.source for f in inputs)))
             folder.check_writable(CORE + (TIMED if scenario.timing is not None else ()))
-        return _solve_and_write(scenario, plan, problem, folder, on_progress, stage)
+        return _solve_and_write(scenario, plan, problem, folder, on_progress, stage, reach)
+
+
+def reachable_or_stop(
+    scenario: Scenario, keep_going: bool = False, check: bool | None = None
+) -> Reachability | None:
+    """The reachability of ``scenario``'s poses (``None`` when not checked: ``check`` false,
+    or ``None`` and the file's ``[solver] check_reachability = false``).
+
+    Raises:
+        UnreachablePoseError: a pose is unreachable and the run does not keep going.
+    """
+    if not (scenario.solver.check_reachability if check is None else check):
+        return None
+    reach = reachability(scenario)
+    if not reach.ok and not keep_going:
+        where = f"{scenario.source}: " if scenario.source else ""
+        raise UnreachablePoseError(
+            f"{where}{reach.message()} (--keep-going solves the rest)",
+            tuple(p.pose for p in reach.refused),
+        )
+    return reach
 
 
 def _solve_and_write(
@@ -207,6 +238,7 @@ def _solve_and_write(
     folder: ResultFolder | None,
     on_progress: Callable[[Result], None] | None,
     stage: Callable[[str], None],
+    reach: Reachability | None = None,
 ) -> Run:
     """The solve of :func:`run_scenario`, with checkpoints into ``folder`` (locked)."""
     options_dict = plan.options_dict
@@ -234,6 +266,8 @@ def _solve_and_write(
             result = dataclasses.replace(result, plan=plan)
         result, verification = checked(scenario, result, plan, growing if checkpoint else None)
         summary = summary_dict(scenario, result, verification, options_dict)
+        if reach is not None:
+            summary["reachability"] = reach.as_dict()
         return Run(scenario, result, verification, with_timings(summary, load_time_s))
 
     def on_step(partial: Result) -> None:

@@ -35,6 +35,7 @@ from redres.compare import (
 from redres.core.kinds import kind_label
 from redres.errors import RedresError
 from redres.methods.registry import get_method, method_names
+from redres.runner import reachable_or_stop
 from redres.scenario.file import load_scenario
 
 
@@ -96,6 +97,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         get_method(name)
     if asked is None:  # by default only the methods that take the arm; a named one keeps its row
         names = skip_refused(names, scenario.kind)
+    reachable_or_stop(scenario, args.keep_going)  # once, before any folder: not once a method
     out_dir = prepare_out_dir(args.out or default_out_dir(scenario, "compare"))
     # One step per method, drawn only on a terminal: logs and pipes stay quiet but for a line
     # at each method's start and end and one every 10 s (progress_log).

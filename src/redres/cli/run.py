@@ -54,7 +54,16 @@ def register(sub: Any) -> None:
     run.add_argument(
         "--keep-going",
         action="store_true",
-        help="carry on past poses that cannot be met, marking them in the outputs",
+        help="carry on past poses that cannot be met, marking them in the outputs (also past "
+        "poses the reachability check finds unreachable: summary.json names them)",
+    )
+    run.add_argument(
+        "--no-check-reachability",
+        dest="check_reachability",
+        action="store_false",
+        default=None,
+        help="skip the check, before the solve, that every pose is reachable ignoring "
+        "obstacles (the file's [solver] check_reachability, default true)",
     )
     run.add_argument(
         "--plot",
@@ -90,6 +99,7 @@ def print_run(run: Run, out_dir: Path) -> None:
         *clearance_lines(s),
         f"  evaluations      {s['function_evaluations']}   wall time {s['wall_time_s']:.2f} s"
         f" (load {s.get('load_time_s', 0.0):.2f} s, solve {s.get('solve_time_s', 0.0):.3f} s)",
+        *reachability_lines(s),
         "  verified         " + verdict,
         f"  written to       {out_dir}",
     ]
@@ -105,6 +115,19 @@ def print_run(run: Run, out_dir: Path) -> None:
             ),
         )
     print("\n".join(lines))
+
+
+def reachability_lines(s: dict[str, Any]) -> list[str]:
+    """The poses the check before the solve found unreachable (none: no line)."""
+    block = s.get("reachability") or {}
+    poses = block.get("unreachable_poses") or []
+    if not poses:
+        return []
+    shown = ", ".join(str(p) for p in poses[:10]) + (", ..." if len(poses) > 10 else "")
+    return [
+        f"  unreachable      {len(poses)} poses ignoring obstacles ({shown}); first "
+        + block["unreachable"][0]["message"]
+    ]
 
 
 def bound_line(s: dict[str, Any]) -> str:
@@ -174,7 +197,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     with log:
         with output_folder(out) as out_dir, sigterm_as_interrupt(), bar:
             run = run_scenario(
-                scenario, out_dir=out_dir, on_progress=on_result, plan=plan, on_stage=log.stage
+                scenario,
+                out_dir=out_dir,
+                on_progress=on_result,
+                plan=plan,
+                on_stage=log.stage,
+                check_reachability=args.check_reachability,
             )
         print_run(run, out_dir)
         if args.plot and run.result.status is not Status.INTERRUPTED:

@@ -45,9 +45,13 @@ class RobotKind:
             (a URDF given by ``file``), which a result folder's copy carries
             (:class:`redres.scenario.model.InputFile`).
         pose_ik: numeric IK of one pose from many starts ``(scenario, starts (B, n), target)
-            -> (B, n)`` (start configurations, :mod:`redres.scenario.start`).
+            -> (B, n)``, or of one pose per start (``target (B, m)``): start configurations
+            (:mod:`redres.scenario.start`), reachability (:mod:`redres.scenario.reachability`).
         pose_branches: analytic IK of one pose ``(scenario, seed (n,), target, grid) ->``
             :class:`PoseBranches` or ``None`` (none by default: numeric starts only).
+        reachable_poses: which poses ``(N, m)`` the arm meets exactly, proven in closed form
+            ``(scenario, targets) -> bool (N,)``, or ``None`` (none by default: the numeric
+            check of :mod:`redres.scenario.reachability` decides every pose).
         branch_labels: the IK branch of each configuration ``(scenario, q (B, n)) -> [str]``
             ("shoulder/elbow/wrist" for 6R arms, "" where the kind defines none; none by
             default), as ``redres ik`` prints it.
@@ -71,6 +75,7 @@ class RobotKind:
         lambda scenario, seed, target, grid: None
     )
     branch_labels: Callable[[Any, FloatArray], list[str]] = lambda scenario, q: [""] * len(q)
+    reachable_poses: Callable[[Any, FloatArray], FloatArray | None] = lambda scenario, targets: None
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,8 @@ from redres.planar.self_motion import make_continuous
 
 
 def pose_ik(scenario: PlanarScenario, starts: FloatArray, target: FloatArray) -> FloatArray:
-    """Configurations ``(B, n)`` reached from ``starts`` (row 0 the seed) towards ``target``."""
+    """Configurations ``(B, n)`` reached from ``starts`` (row 0 the seed) towards ``target``
+    ``(3,)``, or each start towards its own ``(B, 3)``."""
     robot = build_planar_problem(scenario).robot
     q = np.array(starts, dtype=float)
     limits = robot.joint_limits

@@ -6,6 +6,7 @@ from redres.core.kinds import RobotKind, register_kind
 from redres.planar.clearance_report import clearance_summary
 from redres.planar.ik import pose_ik
 from redres.planar.problem import build_planar_problem
+from redres.planar.reachability import reachable_poses
 from redres.planar.scenario_file import parse_planar_scenario
 from redres.planar.verify import verify_planar_trajectory
 
@@ -17,6 +18,7 @@ register_kind(
         build_problem=build_planar_problem,
         verify=verify_planar_trajectory,
         pose_ik=pose_ik,
+        reachable_poses=reachable_poses,
         drawing="redres.plots.planar_drawing",
         clearance_summary=clearance_summary,
     )

@@ -29,6 +29,7 @@ from redres.core.problem import Problem
 from redres.core.robot import FloatArray, Robot
 from redres.planar import scalar_check
 from redres.planar.obstacles import PlanarObstacle
+from redres.planar.reachability import wrist_shortfall
 from redres.planar.robot import PlanarRobot
 from redres.planar.scenario import PlanarScenario
 from redres.scenario.model import Norm
@@ -215,13 +216,7 @@ class PlanarProblem(Problem):
         robot = self.robot
         if not isinstance(robot, PlanarRobot):
             return 0.0
-        lengths = robot.link_lengths
-        x, y, phi = (float(v) for v in target[:3])
-        wrist = np.array([x - lengths[-1] * np.cos(phi), y - lengths[-1] * np.sin(phi)])
-        distance = float(np.hypot(*(wrist - robot.base)))
-        outer = float(np.sum(lengths[:-1]))
-        inner = max(0.0, 2.0 * float(np.max(lengths[:-1])) - outer)
-        return max(distance - outer, inner - distance, 0.0)
+        return float(wrist_shortfall(robot.link_lengths, robot.base, np.asarray(target)[:3]))
 
 
 def build_planar_problem(scenario: PlanarScenario) -> PlanarProblem:

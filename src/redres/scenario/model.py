@@ -95,7 +95,9 @@ class SolverSpec:
 
     ``step_bounds`` (``step_bounds_deg``) is a search box the methods that impose it use;
     ``max_step`` (``max_step_deg``) is a constraint of the problem every method keeps and
-    every verifier checks (continuous joints' steps mod 2π).
+    every verifier checks (continuous joints' steps mod 2π). ``check_reachability``: a run
+    first checks that every pose is reachable ignoring obstacles
+    (:mod:`redres.scenario.reachability`) and stops before the solve if one is not.
     """
 
     method: str = "pattern_search"
@@ -103,6 +105,7 @@ class SolverSpec:
     step_bounds: tuple[float, ...] | None = None
     options: dict[str, Any] = field(default_factory=dict)
     max_step: tuple[float, ...] | None = None
+    check_reachability: bool = True
 
     def max_step_array(self) -> np.ndarray | None:
         """:attr:`max_step` as an array ``(n,)`` [rad], or ``None``."""

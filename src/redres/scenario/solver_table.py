@@ -8,7 +8,7 @@ from typing import Any
 
 from redres.errors import OptionError, UnknownNameError
 from redres.scenario.model import SolverSpec
-from redres.scenario.schema import Table
+from redres.scenario.schema import Table, flag
 
 TOP_KEYS = (
     "name",
@@ -28,7 +28,9 @@ TOP_KEYS = (
 
 def parse_solver(table: Table, n_joints: int) -> SolverSpec:
     """The ``[solver]`` table of an arm with ``n_joints`` joints, validated."""
-    table.reject_unknown(("method", "norm", "step_bounds_deg", "max_step_deg", "options"))
+    table.reject_unknown(
+        ("method", "norm", "step_bounds_deg", "max_step_deg", "check_reachability", "options")
+    )
     method = table.string("method", default="pattern_search")
     norm_raw: Any = table.raw("norm", 1)
     if norm_raw not in (1, 2, "inf") or isinstance(norm_raw, bool):
@@ -45,6 +47,7 @@ def parse_solver(table: Table, n_joints: int) -> SolverSpec:
         step_bounds=step_bounds,
         options=dict(options),
         max_step=_max_step(table, n_joints),
+        check_reachability=flag(table, "check_reachability", True),
     )
 
 

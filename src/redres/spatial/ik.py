@@ -149,13 +149,14 @@ START_DAMPING = 1e-2
 
 
 def pose_ik(scenario: Any, starts: FloatArray, target: FloatArray) -> FloatArray:
-    """Configurations ``(B, n)`` reached from ``starts`` towards the pose ``target`` ``(7,)``
-    (the URDF kind's IK of one pose, for :mod:`redres.scenario.start`)."""
+    """Configurations ``(B, n)`` reached from ``starts`` towards the pose ``target`` ``(7,)``,
+    or each start towards its own ``(B, 7)`` (the URDF kind's IK of one pose, for
+    :mod:`redres.scenario.start` and :mod:`redres.scenario.reachability`)."""
     from redres.spatial.problem import build_spatial_problem
     from redres.spatial.rotations import quaternion_to_matrix
 
     chain = build_spatial_problem(scenario).spatial_chain
-    rotation = quaternion_to_matrix(target[3:])
+    rotation = quaternion_to_matrix(target[..., 3:])
     q = starts
     # Rounds of a few steps each: solve_ik gives up on starts still far off after three steps
     # (right when tracking a path from the last pose, not from random starts).
@@ -163,7 +164,7 @@ def pose_ik(scenario: Any, starts: FloatArray, target: FloatArray) -> FloatArray
         result = solve_ik(
             chain,
             q,
-            target[:3],
+            target[..., :3],
             rotation,
             free_axis=scenario.tolerance.free_axis,
             damping=START_DAMPING,
