@@ -41,10 +41,16 @@ def short_scenario() -> redres.Scenario:
     return parse_scenario(scenario_text(paper_poses(4)), "short.toml")
 
 
+def unreachable_text() -> str:
+    """Pose 3 is 1 m from the base; the arm reaches 0.39 m. The check before the solve is off:
+    these tests are of the methods' own failures (tests/test_reachability.py has the check)."""
+    text = scenario_text(paper_poses(2) + [[1.0, 0.0, 0.0]])
+    return text.replace("[solver]\n", "[solver]\ncheck_reachability = false\n", 1)
+
+
 @pytest.fixture
 def unreachable_scenario() -> redres.Scenario:
-    # Pose 3 is 1 m from the base; the arm reaches 0.39 m.
-    return parse_scenario(scenario_text(paper_poses(2) + [[1.0, 0.0, 0.0]]), "far.toml")
+    return parse_scenario(unreachable_text(), "far.toml")
 
 
 def test_rows_come_from_the_written_files(short_scenario, tmp_path: Path) -> None:
@@ -137,7 +143,7 @@ def test_unknown_method_is_refused_before_anything_runs(short_scenario, tmp_path
 
 def test_cli_compare_exit_codes(unreachable_scenario, tmp_path: Path, capsys) -> None:
     path = tmp_path / "far.toml"
-    path.write_text(scenario_text(paper_poses(2) + [[1.0, 0.0, 0.0]]))
+    path.write_text(unreachable_text())
     out = tmp_path / "cmp"
     # Failing rows are results: the comparison ran, exit 0.
     assert main(["compare", str(path), "--methods", ",".join(FAST), "--out", str(out)]) == 0
