@@ -268,6 +268,8 @@ def _solve_and_write(
         summary = summary_dict(scenario, result, verification, options_dict)
         if reach is not None:
             summary["reachability"] = reach.as_dict()
+        if scenario.start != "given":  # the start was solved at load time: say how
+            summary["start"] = scenario.start
         return Run(scenario, result, verification, with_timings(summary, load_time_s))
 
     def on_step(partial: Result) -> None:

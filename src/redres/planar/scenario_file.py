@@ -64,7 +64,8 @@ def _robot(table: Table) -> RobotSpec:
     table.string("kind", ("planar", "urdf"), default="planar")
     lengths = table.numbers("link_lengths", min_length=3, above=0.0)
     base = table.numbers("base", [0.0, 0.0], length=2)
-    ik_start = table.raw("initial_joints") == "ik"  # solved once the path is known
+    # "ik", "free" or absent: solved once the path is known (redres.scenario.start)
+    ik_start = table.raw("initial_joints", "free") in ("ik", "free")
     initial = (
         (0.0,) * len(lengths) if ik_start else table.numbers("initial_joints", length=len(lengths))
     )

@@ -89,10 +89,11 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: Path | None = 
     kind = get_kind(name)
     scenario = kind.parse(root, text, base_dir)
     check_method_takes_kind(root, scenario.solver.method, kind.name, kind.label)
-    if robot.raw("initial_joints", None) == "ik":  # the kind read a placeholder start
+    start = robot.raw("initial_joints", "free")
+    if start in ("ik", "free"):  # the kind read a placeholder start
         from redres.scenario.start import resolve_ik_start
 
-        return resolve_ik_start(scenario)
+        return resolve_ik_start(scenario, free=start == "free")
     return scenario
 
 

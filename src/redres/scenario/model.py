@@ -14,7 +14,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
@@ -112,6 +112,14 @@ class SolverSpec:
         return None if self.max_step is None else np.array(self.max_step, dtype=float)
 
 
+StartKind = Literal["given", "ik", "free"]
+"""Where a scenario's start came from: numbers in the file (``"given"``); ``initial_joints =
+"ik"``, the IK of pose 1 taken as a start before it; or a free start (``"free"`` or no
+``initial_joints``): the solution's own configuration at pose 1, so the trajectory's first row
+is pose 1's configuration and the total counts the steps between poses 1..N only. Both
+``"ik"`` and ``"free"`` are solved at load time (:func:`redres.scenario.start.resolve_ik_start`)."""
+
+
 @dataclass(frozen=True)
 class Scenario:
     """Everything a run needs; ``targets`` holds poses 1..N, one row each, in the kind's pose
@@ -135,6 +143,8 @@ class Scenario:
     """The poses CSV of a ``poses`` path read from a file (absolute path), if any."""
     timing: TimingSpec | None = None
     """The ``[timing]`` limits (present: the run also writes a timed trajectory)."""
+    start: StartKind = "given"
+    """Where ``robot.initial_joints`` came from (:data:`StartKind`)."""
     seam: tuple[int, int] | None = None
     """The path's own poses ``(first, last)``, 1-based, when ``[path] approach`` or
     ``retract`` added poses before or after them (``None``: every pose); ``tool_speed`` holds

@@ -206,8 +206,11 @@ def initial_joints_line(q: tuple[float, ...]) -> str:
     return "initial_joints = [" + ", ".join(repr(v) for v in q) + "]"
 
 
-_IK_LINE = re.compile(r"""[ \t]*initial_joints\s*=\s*["']ik["'][ \t]*(#.*)?$""", re.MULTILINE)
-_IK_VALUE = re.compile(r"""(\binitial_joints\s*=\s*)["']ik["']""")
+_IK_LINE = re.compile(
+    r"""[ \t]*initial_joints\s*=\s*["'](ik|free)["'][ \t]*(#.*)?$""", re.MULTILINE
+)
+_IK_VALUE = re.compile(r"""(\binitial_joints\s*=\s*)["'](ik|free)["']""")
+_ROBOT_HEADER = re.compile(r"""^[ \t]*\[[ \t]*robot[ \t]*\][ \t]*(#.*)?$""", re.MULTILINE)
 
 
 ScenarioT = TypeVar("ScenarioT", bound=Scenario)
@@ -226,13 +229,21 @@ def meets_pose_1(scenario: Scenario, q: FloatArray | tuple[float, ...]) -> bool:
     return bool(np.all(constraints <= 0.0)) and inside
 
 
-def resolve_ik_start(scenario: ScenarioT) -> ScenarioT:
+def resolve_ik_start(scenario: ScenarioT, *, free: bool = False) -> ScenarioT:
     """``scenario`` starting from the best IK solution of pose 1 (``initial_joints = "ik"``).
+
+    With ``free`` (``initial_joints = "free"`` or none), the same configuration is the
+    solution's own at pose 1: pose 1 is solved as any pose, with no previous configuration to
+    stay near, so the solution nearest the middle of the limits that meets it (clearance
+    included) is taken; the trajectory's first row is that configuration, the step to pose 1
+    is nil and the total counts the steps between poses 1..N (``scenario.start`` says
+    ``"free"``).
 
     The solution is remembered per scenario content, in the process and in the user's cache
     folder (:mod:`redres.scenario.start_cache`), and checked again before it is reused. The
-    scenario's text gets the numbers in place of ``"ik"``, so the copy in a result folder
-    starts where the run did, whatever later versions of the solver would find.
+    scenario's text gets the numbers in place of ``"ik"`` (or ``"free"``, or a line added
+    under ``[robot]`` when it had none), so the copy in a result folder starts where the run
+    did, whatever later versions of the solver would find.
     """
     from redres.scenario.start_cache import cached_start
 
@@ -243,34 +254,51 @@ def resolve_ik_start(scenario: ScenarioT) -> ScenarioT:
                 scenario.source,
                 "robot.initial_joints",
                 "no IK solution of pose 1 meets the tolerance, d0 and the joint limits",
-                "ik",
+                "free" if free else "ik",
             )
         return solutions[0].q
 
     best, _ = cached_start(scenario, solve, lambda q: meets_pose_1(scenario, q))
     robot = dataclasses.replace(cast(Any, scenario.robot), initial_joints=best)
-    return dataclasses.replace(scenario, robot=robot, text=text_with_start(scenario.text, best))
+    text = text_with_start(scenario.text, best)
+    return dataclasses.replace(scenario, robot=robot, text=text, start="free" if free else "ik")
 
 
 def text_with_start(text: str, q: tuple[float, ...]) -> str:
-    """The scenario ``text`` with ``initial_joints = "ik"`` replaced by the numbers ``q``.
+    """The scenario ``text`` with ``initial_joints = "ik"`` (or ``"free"``) replaced by the
+    numbers ``q``, or with a line ``initial_joints = [...]`` added under ``[robot]`` when the
+    text has none (a free start).
 
     The value is edited where it is written, whatever the spelling of the key (a line of
     ``[robot]``, a dotted ``robot.initial_joints``, an inline table), each candidate checked
-    by parsing the result; a plain line also gets a comment saying it was ``"ik"``. A text
-    none of them fits is returned as it is (a reload then finds the start again, remembered).
+    by parsing the result; a plain line also gets a comment saying what it was. A text none
+    of them fits is returned as it is (a reload then finds the start again, remembered).
     """
     numbers = "[" + ", ".join(repr(v) for v in q) + "]"
     expected = tomllib.loads(text)
+    absent = "initial_joints" not in expected["robot"]
     expected["robot"]["initial_joints"] = list(q)
+    candidates = []
     for match in _IK_VALUE.finditer(text):
         line_start = text.rfind("\n", 0, match.start()) + 1
         whole_line = _IK_LINE.match(text, line_start) is not None
-        note = '  # was "ik": IK of pose 1 at load time' if whole_line else ""
-        edited = text[: match.start()] + match.group(1) + numbers + note + text[match.end() :]
+        note = f'  # was "{match.group(2)}": {_CHOSEN}' if whole_line else ""
+        candidates.append(
+            text[: match.start()] + match.group(1) + numbers + note + text[match.end() :]
+        )
+    if absent:
+        for match in _ROBOT_HEADER.finditer(text):
+            line = f"initial_joints = {numbers}  # none given (a free start): {_CHOSEN}\n"
+            end = match.end() + 1 if text[match.end() : match.end() + 1] == "\n" else match.end()
+            prefix = text[:end] if text[:end].endswith("\n") else text[:end] + "\n"
+            candidates.append(prefix + line + text[end:])
+    for edited in candidates:
         try:
             if tomllib.loads(edited) == expected:
                 return edited
         except tomllib.TOMLDecodeError:
             continue
     return text
+
+
+_CHOSEN = "IK of pose 1 at load time"

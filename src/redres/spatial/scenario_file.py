@@ -151,7 +151,8 @@ def _robot(table: Table, folder: Path) -> UrdfRobotSpec:
         value = table.raw(key) if error.link_key else None
         raise table.error(key, str(error).replace(str(path) + ": ", ""), value) from None
     n = chain.n_joints
-    if table.raw("initial_joints") == "ik":  # solved once the path is known (redres.scenario.start)
+    # "ik", "free" or absent: solved once the path is known (redres.scenario.start)
+    if table.raw("initial_joints", "free") in ("ik", "free"):
         lo, hi = chain.limits[:, 0], chain.limits[:, 1]
         middle = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
         initial = tuple(float(v) for v in middle)
