@@ -125,8 +125,8 @@ def reachability_lines(s: dict[str, Any]) -> list[str]:
         return []
     shown = ", ".join(str(p) for p in poses[:10]) + (", ..." if len(poses) > 10 else "")
     return [
-        f"  unreachable      {len(poses)} poses ignoring obstacles ({shown}); first "
-        + block["unreachable"][0]["message"]
+        f"  unreachable      {len(poses)} pose{'' if len(poses) == 1 else 's'} ignoring "
+        f"obstacles ({shown}); first " + block["unreachable"][0]["message"]
     ]
 
 
