@@ -6,10 +6,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from redres.cli import main
 from redres.core.kinds import build_problem
@@ -17,6 +20,7 @@ from redres.errors import UnreachablePoseError
 from redres.runner import run_scenario
 from redres.scenario.file import builtin_names, load_scenario, parse_scenario
 from redres.scenario.reachability import check_reachability
+from tests.test_fuzz import fk_tip
 
 FAR_PLANAR = """
 name = "far"
@@ -148,3 +152,55 @@ def test_compare_refuses_an_unreachable_pose_once_before_any_folder(
     assert main(["compare", str(path), "--out", str(out)]) == 2
     assert "pose 2: nearest" in capsys.readouterr().err
     assert not out.exists()
+
+
+@st.composite
+def limited_planar_paths(draw: st.DrawFn) -> str:
+    """A planar arm with joint limits around a slow joint motion that traces its path, so
+    every pose is met inside the limits (as tests/test_fuzz.py draws them, limits added)."""
+    n = draw(st.integers(4, 6))
+    lengths = [draw(st.floats(0.05, 0.3)) for _ in range(n)]
+    q0 = np.array([draw(st.floats(-math.pi, math.pi)) for _ in range(n)])
+    rate = np.radians([draw(st.floats(-2.0, 2.0)) for _ in range(n)])
+    path = np.array([q0 + i * rate for i in range(1, 6)])
+    margin = draw(st.floats(0.01, 0.3))
+    lower, upper = np.min(path, axis=0) - margin, np.max(path, axis=0) + margin
+    poses = [list(fk_tip(lengths, q)) for q in path]
+    return "\n".join(
+        [
+            'name = "limited"',
+            "[robot]",
+            f"link_lengths = {lengths!r}",
+            f"initial_joints = {[float(v) for v in np.clip(q0, lower, upper)]!r}",
+            f"joint_limits = {[[float(a), float(b)] for a, b in zip(lower, upper, strict=True)]!r}",
+            "[path]",
+            'kind = "poses"',
+            f"poses = {poses!r}",
+            "[tolerance]",
+            "position = 0.001",
+            "orientation_deg = 0.1",
+        ]
+    )
+
+
+@settings(max_examples=30, deadline=None)
+@given(text=limited_planar_paths())
+def test_a_pose_met_inside_the_limits_is_never_refused(text: str) -> None:
+    reach = check_reachability(parse_scenario(text))
+    assert reach.ok, reach.message()
+
+
+def test_urdf_poses_of_random_configurations_are_never_refused() -> None:
+    """Poses far apart (no path to follow): the batch and the warm start miss most of them,
+    the analytic branches and the seeded starts must find each."""
+    pytest.importorskip("yourdfpy")
+    from redres.spatial.rotations import matrix_to_quaternion
+
+    scenario = load_scenario("panda-circle")
+    chain = build_problem(scenario).spatial_chain
+    rng = np.random.default_rng(3)
+    q = rng.uniform(chain.limits[:, 0], chain.limits[:, 1], size=(12, chain.n_joints))
+    rot, pos = chain.tip_transform(q)
+    targets = np.hstack([pos, matrix_to_quaternion(rot)])
+    reach = check_reachability(dataclasses.replace(scenario, targets=targets))
+    assert reach.ok, reach.message()
