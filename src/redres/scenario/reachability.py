@@ -58,13 +58,12 @@ FALLBACK_GRID = 12
 
 @dataclass(frozen=True)
 class PoseReach:
-    """How near the nearest configuration found comes to one pose.
+    """How near the nearest configuration found comes to a pose no configuration found meets.
 
     Attributes:
         pose: the pose, 1-based.
         q: the nearest configuration found [rad], within the joint limits.
         position_error_m, orientation_error_rad: its pose errors as the problem measures them.
-        meets: within the tolerance (ignoring obstacles).
         at_limits: names of the joints at a limit in ``q``.
         shortfall_m: how far the target lies outside the arm's reach [m] (0: inside, or not
             known for the kind).
@@ -74,7 +73,6 @@ class PoseReach:
     q: tuple[float, ...]
     position_error_m: float
     orientation_error_rad: float
-    meets: bool
     at_limits: tuple[str, ...] = ()
     shortfall_m: float = 0.0
 
@@ -268,7 +266,6 @@ def check_reachability(scenario: Scenario, *, starts: int = FALLBACK_STARTS) -> 
                     q=tuple(float(v) for v in best),
                     position_error_m=float(pose_errors[0]),
                     orientation_error_rad=float(pose_errors[1]),
-                    meets=False,
                     at_limits=_at_limits(problem, best),
                     shortfall_m=float(problem.reach_shortfall(target)),
                 )
