@@ -195,12 +195,12 @@ def run_scenario(
     if plan is None:
         plan = plan_scenario_run(scenario, method, options, keep_going=keep_going)
     check_method_kind(plan.method, scenario.kind)  # refuse before any work
-    reach = reachable_or_stop(scenario, plan.keep_going, check_reachability)
     if scenario.timing is not None:  # a missing extra fails before the solve, not after it
         from redres.timing.parametrize import import_toppra
 
         import_toppra()
     problem = kind_of(scenario).build_problem(scenario)
+    reach = reachable_or_stop(scenario, plan.keep_going, check_reachability, problem)
     folder = None if out_dir is None else ResultFolder(out_dir)
     with nullcontext() if folder is None else folder.locked():
         if folder is not None:
@@ -211,17 +211,21 @@ def run_scenario(
 
 
 def reachable_or_stop(
-    scenario: Scenario, keep_going: bool = False, check: bool | None = None
+    scenario: Scenario,
+    keep_going: bool = False,
+    check: bool | None = None,
+    problem: Problem | None = None,
 ) -> Reachability | None:
     """The reachability of ``scenario``'s poses (``None`` when not checked: ``check`` false,
-    or ``None`` and the file's ``[solver] check_reachability = false``).
+    or ``None`` and the file's ``[solver] check_reachability = false``); ``problem``: the
+    scenario's, when the caller has built it.
 
     Raises:
         UnreachablePoseError: a pose is unreachable and the run does not keep going.
     """
     if not (scenario.solver.check_reachability if check is None else check):
         return None
-    reach = reachability(scenario)
+    reach = reachability(scenario, problem=problem)
     if not reach.ok and not keep_going:
         where = f"{scenario.source}: " if scenario.source else ""
         raise UnreachablePoseError(

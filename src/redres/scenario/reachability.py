@@ -160,10 +160,12 @@ MAX_LISTED = 100
 
 
 def _task_met(problem: Problem, q: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Task errors ``(B, 2)`` and whether the task constraints hold ``(B,)`` (no clearance)."""
-    errors, clearances, constraints = problem.check(q, target)
-    task = constraints[..., : constraints.shape[-1] - clearances.shape[-1]]
-    met = np.all(task <= 0.0, axis=-1)
+    """Task errors ``(B, 2)`` and whether they are within the tolerances and ``q`` inside the
+    limits ``(B,)``. The errors and tolerances are the problem's own
+    (:meth:`~redres.core.problem.Problem.task_errors`, ``task_tolerances``); no clearance is
+    computed (a collision model's would cost more than the rest of the check)."""
+    errors = np.atleast_2d(problem.task_errors(q, target))
+    met = np.all(errors <= np.array(problem.task_tolerances), axis=-1)
     limits = problem.robot.joint_limits
     if limits is not None:
         met &= np.all((q >= limits[:, 0]) & (q <= limits[:, 1]), axis=-1)
@@ -212,28 +214,33 @@ def _key(scenario: Scenario, starts: int) -> tuple[Any, ...]:
     )
 
 
-def reachability(scenario: Scenario, *, starts: int = FALLBACK_STARTS) -> Reachability:
+def reachability(
+    scenario: Scenario, *, problem: Problem | None = None, starts: int = FALLBACK_STARTS
+) -> Reachability:
     """:func:`check_reachability`, remembered in the process (``redres compare`` runs one
     scenario with several methods; the check does not depend on the method)."""
     key = _key(scenario, starts)
     found = _MEMORY.get(key)
     if found is None:
-        found = check_reachability(scenario, starts=starts)
+        found = check_reachability(scenario, problem=problem, starts=starts)
         if len(_MEMORY) >= 16:
             _MEMORY.clear()
         _MEMORY[key] = found
     return found
 
 
-def check_reachability(scenario: Scenario, *, starts: int = FALLBACK_STARTS) -> Reachability:
+def check_reachability(
+    scenario: Scenario, *, problem: Problem | None = None, starts: int = FALLBACK_STARTS
+) -> Reachability:
     """Check every pose of ``scenario`` (module docstring); seeded with the scenario's seed.
 
     Args:
         scenario: the scenario (its targets, tolerance and joint limits; obstacles ignored).
+        problem: the scenario's problem when the caller has built it (else built here).
         starts: seeded numeric starts at a pose the warm starts miss.
     """
     cpu = time.process_time()
-    problem = build_problem(scenario)
+    problem = build_problem(scenario) if problem is None else problem
     kind = kind_of(scenario)
     rng = np.random.default_rng(scenario.seed)
     targets = np.asarray(scenario.targets, dtype=float)
