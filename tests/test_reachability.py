@@ -204,3 +204,15 @@ def test_urdf_poses_of_random_configurations_are_never_refused() -> None:
     targets = np.hstack([pos, matrix_to_quaternion(rot)])
     reach = check_reachability(dataclasses.replace(scenario, targets=targets))
     assert reach.ok, reach.message()
+
+
+def test_sweep_refuses_an_unreachable_pose_once_before_any_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "far.toml"
+    path.write_text(FAR_PLANAR)
+    out = tmp_path / "sweep"
+    argv = ["sweep", str(path), "--set", "use_step_box=true,false", "--out", str(out)]
+    assert main(argv) == 2
+    assert "pose 2: nearest" in capsys.readouterr().err
+    assert not out.exists()

@@ -30,7 +30,7 @@ from redres.cli.progress import progress_bar
 from redres.compare import CompareRow
 from redres.errors import RedresError
 from redres.methods.registry import require_extras
-from redres.runner import plan_scenario_run
+from redres.runner import plan_scenario_run, reachable_or_stop
 from redres.sweep import (
     SweepInterrupted,
     SweepPoint,
@@ -150,6 +150,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
         require_matplotlib()
     base_plan = plan_scenario_run(scenario, method)
+    reachable_or_stop(scenario, args.keep_going)  # once, before any folder: not once a point
     note_dropped_options(scenario, base_plan)
     note_no_step_box(scenario, base_plan)
     out = args.out or default_out_dir(scenario, f"sweep-{method}")
