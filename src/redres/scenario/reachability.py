@@ -2,9 +2,11 @@ r"""Reachability of every pose, checked before the solve, ignoring obstacles.
 
 A pose :math:`x_{d,i}` is *reachable* when some configuration within the joint limits meets it
 within the tolerance: :math:`\exists q,\; q_{lo} \le q \le q_{hi},\; e(q, x_{d,i}) \le
-\epsilon` (the task part of the problem's constraints; clearance is not part of it, so a
-reachable pose may still be blocked by an obstacle). Per pose, the check minimises the pose
-error inside the joint limits with the kind's bounded numeric IK
+\epsilon`, with the problem's task errors and tolerances
+(:meth:`~redres.core.problem.Problem.task_errors`: position [m], orientation [rad]).
+Clearance is not part of it, so a reachable pose may still be blocked by an obstacle. Per
+pose, the check minimises the pose error inside the joint limits with the kind's bounded
+numeric IK
 (:attr:`redres.core.kinds.RobotKind.pose_ik`: damped least squares clipped into the limits,
 :func:`redres.spatial.ik.pose_ik`, :func:`redres.planar.ik.pose_ik`):
 
