@@ -28,11 +28,6 @@ def free_text(steps: int = 10, value: str | None = '"free"', extra: str = "") ->
     return text.replace(GIVEN + "\n", line + "\n" if line else "")
 
 
-@pytest.fixture(autouse=True)
-def _no_disk_cache(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("REDRES_CACHE_DIR", "off")
-
-
 @pytest.mark.parametrize("value", ['"free"', None], ids=["free", "absent"])
 def test_a_free_start_meets_pose_1_and_the_text_records_it(value: str | None) -> None:
     scenario = parse_scenario(free_text(value=value))
