@@ -14,7 +14,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
@@ -95,7 +95,9 @@ class SolverSpec:
 
     ``step_bounds`` (``step_bounds_deg``) is a search box the methods that impose it use;
     ``max_step`` (``max_step_deg``) is a constraint of the problem every method keeps and
-    every verifier checks (continuous joints' steps mod 2π).
+    every verifier checks (continuous joints' steps mod 2π). ``check_reachability``: a run
+    first checks that every pose is reachable ignoring obstacles
+    (:mod:`redres.scenario.reachability`) and stops before the solve if one is not.
     """
 
     method: str = "pattern_search"
@@ -103,10 +105,19 @@ class SolverSpec:
     step_bounds: tuple[float, ...] | None = None
     options: dict[str, Any] = field(default_factory=dict)
     max_step: tuple[float, ...] | None = None
+    check_reachability: bool = True
 
     def max_step_array(self) -> np.ndarray | None:
         """:attr:`max_step` as an array ``(n,)`` [rad], or ``None``."""
         return None if self.max_step is None else np.array(self.max_step, dtype=float)
+
+
+StartKind = Literal["given", "ik", "free"]
+"""Where a scenario's start came from: numbers in the file (``"given"``); ``initial_joints =
+"ik"``, the IK of pose 1 taken as a start before it; or a free start (``"free"`` or no
+``initial_joints``): the solution's own configuration at pose 1, so the trajectory's first row
+is pose 1's configuration and the total counts the steps between poses 1..N only. Both
+``"ik"`` and ``"free"`` are solved at load time (:func:`redres.scenario.start.resolve_ik_start`)."""
 
 
 @dataclass(frozen=True)
@@ -132,6 +143,8 @@ class Scenario:
     """The poses CSV of a ``poses`` path read from a file (absolute path), if any."""
     timing: TimingSpec | None = None
     """The ``[timing]`` limits (present: the run also writes a timed trajectory)."""
+    start: StartKind = "given"
+    """Where ``robot.initial_joints`` came from (:data:`StartKind`)."""
     seam: tuple[int, int] | None = None
     """The path's own poses ``(first, last)``, 1-based, when ``[path] approach`` or
     ``retract`` added poses before or after them (``None``: every pose); ``tool_speed`` holds
