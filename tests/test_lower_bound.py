@@ -116,6 +116,45 @@ def test_box_paths_of_points_is_the_shortest_path() -> None:
     assert wide.bound <= paths.bound
 
 
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.5), st.floats(0.0, 0.05))
+def test_phase_coupled_box_distance_is_below_every_step_between_the_boxes(
+    seed: int, width: float, phase_width: float
+) -> None:
+    """Boxes drawn round configurations a, b (φ = Σq inside each box's phase interval): the
+    coupled edge weight is at most every step between configurations of the two boxes that
+    keep Σq in the phase intervals, and at least the plain box distance."""
+    rng = np.random.default_rng(seed)
+    n, k = 4, 30
+    wraps = rng.uniform(size=n) < 0.8
+    q_a = rng.uniform(-np.pi, np.pi, (k, n))
+    q_b = q_a + rng.normal(0.0, rng.choice([0.05, 0.5, 2.0]), (k, n))
+
+    def box(q: np.ndarray) -> Layer:
+        radius = width * rng.uniform(size=q.shape)
+        centre = q + radius * rng.uniform(-1.0, 1.0, q.shape)
+        half = phase_width * rng.uniform(size=k)
+        phase = np.sum(q, axis=1) + half * rng.uniform(-1.0, 1.0, k)
+        return Layer(centre, radius, np.stack([phase, half], axis=1))
+
+    prev, nxt = box(q_a), box(q_b)
+    for b in range(k):  # a one-box previous layer: the edge weight alone, to every next box
+        one = Layer(prev.centre[b : b + 1], prev.radius[b : b + 1], prev.phase[b : b + 1])
+        coupled = _edges(one, nxt, wraps)
+        plain = _edges(Layer(one.centre, one.radius), Layer(nxt.centre, nxt.radius), wraps)
+        step = q_b - q_a[b]
+        step = np.where(wraps, wrap_to_pi(step), step)
+        assert np.all(coupled >= plain - 1e-12)
+        assert coupled[b] <= np.sum(np.abs(step[b])) + 1e-12
+
+
+def _edges(prev: Layer, nxt: Layer, wraps: np.ndarray) -> np.ndarray:
+    """The edge weights from a one-box layer to every box of ``nxt``."""
+    from redres.bounds.boxes import _relax
+
+    return _relax(np.zeros(1), prev, nxt, wraps)[0]
+
+
 def _planar(text: str) -> PlanarProblem:
     scenario = parse_scenario(text)
     problem = kind_of(scenario).build_problem(scenario)

@@ -144,7 +144,8 @@ def refine_bound(
         for i, pose_cells in enumerate(cells):
             box = enclose(i, pose_cells.branch, pose_cells.lo, pose_cells.hi)
             cells[i] = pose_cells = pose_cells.take(box.possible)
-            layers.append(Layer(box.centre[box.possible], box.radius[box.possible]))
+            phase = None if box.phase is None else box.phase[box.possible]
+            layers.append(Layer(box.centre[box.possible], box.radius[box.possible], phase))
         paths = box_paths(start, layers, wraps)
         rounds += 1
         if not np.isfinite(paths.bound) and paths.path.size == 0:

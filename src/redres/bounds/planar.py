@@ -52,12 +52,15 @@ class Clearance:
 
 @dataclass(frozen=True)
 class Enclosure:
-    """Joint intervals of cells: centres ``(K, n)``, half-widths ``(K, n)`` [rad], and which
-    cells may hold a configuration ``(K,)`` (``False``: proven empty)."""
+    r"""Joint intervals of cells: centres ``(K, n)``, half-widths ``(K, n)`` [rad], and which
+    cells may hold a configuration ``(K,)`` (``False``: proven empty); ``phase`` ``(K, 2)``:
+    centre and half-width of an interval holding :math:`\sum_j q_j` (mod 2π) of every
+    configuration of the cell [rad], or ``None``."""
 
     centre: FloatArray
     radius: FloatArray
     possible: np.ndarray
+    phase: FloatArray | None = None
 
 
 def enclose(
@@ -141,7 +144,9 @@ def enclose(
             robot, branch, (s_lo, s_hi), (p_lo, p_hi), wraps, parts, centre, radius
         )
     radius = np.where(wraps, np.minimum(radius, np.pi), radius)
-    return Enclosure(centre, radius, possible)
+    # φ = Σ q exactly (the closed form's q_n makes it so): the cell's φ interval is the sum's
+    phase = np.stack([0.5 * (p_lo[:, 2] + p_hi[:, 2]), 0.5 * (p_hi[:, 2] - p_lo[:, 2])], axis=1)
+    return Enclosure(centre, radius, possible, phase + np.array([0.0, iv.ROUNDING]))
 
 
 def _mean_value(
