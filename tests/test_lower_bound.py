@@ -13,7 +13,7 @@ import redres
 from redres.bounds import intervals as iv
 from redres.bounds import lower_bound_info, planar_branch_and_bound
 from redres.bounds.boxes import Layer, box_paths
-from redres.bounds.displacement import planar_steps, spatial_steps
+from redres.bounds.displacement import displacement_bound, planar_steps, spatial_steps
 from redres.bounds.planar import enclose, wrapping
 from redres.core.kinds import kind_of
 from redres.planar.problem import PlanarProblem
@@ -196,17 +196,20 @@ def test_planar_bound_is_below_the_brute_force_optimum(seed: int, poses: int, st
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 2**32 - 1))
-def test_displacement_bound_is_below_any_step_between_poses(seed: int) -> None:
-    """Targets made of a random trajectory's own poses: every step costs at least its bound."""
+@given(st.integers(0, 2**32 - 1), st.integers(3, 12))
+def test_displacement_bound_is_below_any_step_between_poses(seed: int, poses: int) -> None:
+    """Targets made of a random trajectory's own poses: every step costs at least its bound,
+    and the whole trajectory at least the chain of windows."""
     rng = np.random.default_rng(seed)
-    problem = _planar(paper_text(3))
-    q = np.cumsum(rng.normal(0.0, 0.3, (4, 4)), axis=0)
+    problem = _planar(paper_text(poses))
+    q = np.cumsum(rng.normal(0.0, rng.choice([0.03, 0.3]), (poses + 1, 4)), axis=0)
     targets = problem.robot.end_effector_pose(q[1:])
     moved = dataclasses.replace(problem, targets=targets, initial_joints=q[0])
     steps = planar_steps(moved)
     motion = np.sum(np.abs(wrap_to_pi(np.diff(q, axis=0))), axis=1)
     assert np.all(steps <= motion + 1e-12)
+    # the chain of windows: at most the whole motion, at least the steps' sum
+    assert np.sum(steps) - 1e-12 <= displacement_bound(moved) <= np.sum(motion) + 1e-12
 
 
 @pytest.mark.parametrize("name", ["ur5-seam", "panda-circle"])
@@ -220,7 +223,7 @@ def test_spatial_displacement_bound_is_below_any_step_between_poses(name: str) -
     rng = np.random.default_rng(5)
     chain = problem.spatial_chain
     for _ in range(20):
-        steps_q = rng.normal(0.0, 0.2, (4, chain.n_joints))
+        steps_q = rng.normal(0.0, rng.choice([0.01, 0.2]), (9, chain.n_joints))
         q = np.asarray(problem.initial_joints) + np.cumsum(steps_q, axis=0)
         rot, pos = chain.tip_transform(q[1:])
         targets = np.concatenate([pos, matrix_to_quaternion(rot)], axis=1)
@@ -228,6 +231,7 @@ def test_spatial_displacement_bound_is_below_any_step_between_poses(name: str) -
         steps = spatial_steps(moved)
         motion = np.sum(np.abs(np.diff(q, axis=0)), axis=1)
         assert np.all(steps <= motion + 1e-12)
+        assert np.sum(steps) - 1e-12 <= displacement_bound(moved) <= np.sum(motion) + 1e-12
 
 
 @pytest.mark.parametrize("method", ["self_motion", "dynamic_programming", "pattern_search"])

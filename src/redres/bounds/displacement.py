@@ -22,10 +22,20 @@ trajectory that meets every pose within its tolerance, whatever the clearance an
 the tool axis's for a free tool axis; for a planar arm it is the wrapped change of φ, which
 :math:`\varphi = \sum_j q_j` makes exact, and the position tolerance is a per-axis box, so its
 radius is :math:`\sqrt 2\,\varepsilon`. The verifier's rounding slack is added to every ε.
+
+**Windows.** The argument holds between any two poses i < k, not only consecutive ones: the
+straight segment from :math:`q_i` to :math:`q_k` (wrapped differences) reaches a configuration
+of pose k, and :math:`\|q_k - q_i\|_1 \le \sum_{i < m \le k} \|\Delta q_m\|_1` (triangle
+inequality). So for any increasing poses :math:`0 = i_0 < i_1 < \dots` the sum of the pair
+bounds :math:`w(i_{m-1}, i_m)` bounds every trajectory, and the best such chain (a longest
+path over the poses, windows up to :data:`WINDOW` poses long) is the bound. A window pays the
+tolerances once where single steps pay them at every pose: on a circle of 4.4 mm steps with a
+1 mm tolerance a step keeps 2.4 mm of its motion, a window of 6 steps 24 of 26 mm.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
@@ -37,6 +47,49 @@ from redres.planar.problem import PlanarProblem
 from redres.planar.robot import PlanarRobot
 from redres.verify.verdict import SLACK
 
+WINDOW = 64
+"""Longest window [poses] of the chain (module docstring): the search costs N × WINDOW pairs."""
+
+
+@dataclass(frozen=True)
+class Track:
+    """The poses a trajectory must meet, pose 0 the initial joints' own (met exactly).
+
+    Attributes:
+        positions: ``(N + 1, d)`` tool positions [m].
+        angles: ``(N + 1,)`` tool angles φ [rad] (planar), or ``None``.
+        frames: ``(N + 1, 3, 3)`` tool rotations, or ``(N + 1, 3)`` tool axes (free axis);
+            ``None`` for a planar arm.
+        eps_position: ``(N + 1,)`` position tolerance radii [m] (slack included).
+        eps_angle: ``(N + 1,)`` orientation tolerances [rad] (slack included).
+        lever: the longest lever arm R [m] of any joint to the tool point.
+    """
+
+    positions: FloatArray
+    angles: FloatArray | None
+    frames: FloatArray | None
+    eps_position: FloatArray
+    eps_angle: FloatArray
+    lever: float
+
+    def pairs(self, lag: int) -> FloatArray:
+        """``(N + 1 − lag,)`` the bounds ``max(A, B / R)`` [rad] of poses i to i + lag."""
+        a, b = slice(0, self.positions.shape[0] - lag), slice(lag, None)
+        moved = np.linalg.norm(self.positions[b] - self.positions[a], axis=1)
+        if self.angles is not None:
+            turned = np.abs(wrap_to_pi(self.angles[b] - self.angles[a]))
+        else:
+            from redres.spatial.rotations import axis_angle_between, rotation_angle
+
+            assert self.frames is not None
+            if self.frames.ndim == 2:
+                turned = axis_angle_between(self.frames[b], self.frames[a])
+            else:
+                turned = rotation_angle(self.frames[a], self.frames[b])
+        # Prismatic joints do not turn the tool: the revolute ones' sum, at most the whole sum.
+        position = moved - self.eps_position[a] - self.eps_position[b]
+        return _combine(position, self.lever, turned - self.eps_angle[a] - self.eps_angle[b])
+
 
 def _combine(position: FloatArray, lever: float, angle: FloatArray) -> FloatArray:
     """Per-step bound ``max(A_i, B_i / R)`` from the clipped displacements [rad]."""
@@ -44,25 +97,22 @@ def _combine(position: FloatArray, lever: float, angle: FloatArray) -> FloatArra
     return np.maximum(np.maximum(angle, 0.0), moved)
 
 
-def planar_steps(problem: PlanarProblem) -> FloatArray:
-    """The per-step bounds ``(N,)`` [rad] of a planar arm (module docstring)."""
+def planar_track(problem: PlanarProblem) -> Track:
+    """The poses of a planar arm (module docstring)."""
     robot = problem.robot
+    assert isinstance(robot, PlanarRobot)
     start_pose = robot.end_effector_pose(np.asarray(problem.initial_joints, dtype=float))
     poses = np.vstack([start_pose, problem.targets])
     tol = np.asarray(problem.tolerance, dtype=float) + SLACK
     eps_p = np.concatenate([[0.0], np.full(problem.n_poses, np.sqrt(2.0) * max(tol[0], tol[1]))])
     eps_o = np.concatenate([[0.0], np.full(problem.n_poses, tol[2])])
-    moved = np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1)
-    turned = np.abs(wrap_to_pi(np.diff(poses[:, 2])))
-    assert isinstance(robot, PlanarRobot)
     lever = float(np.sum(robot.link_lengths))  # joint 1 to the tool: at most every link
-    return _combine(moved - eps_p[1:] - eps_p[:-1], lever, turned - eps_o[1:] - eps_o[:-1])
+    return Track(poses[:, :2], poses[:, 2], None, eps_p, eps_o, lever)
 
 
-def spatial_steps(problem: Problem) -> FloatArray:
-    """The per-step bounds ``(N,)`` [rad] of a URDF arm (module docstring)."""
+def spatial_track(problem: Problem) -> Track:
+    """The poses of a URDF arm (module docstring)."""
     from redres.spatial.problem import SpatialProblem
-    from redres.spatial.rotations import axis_angle_between, rotation_angle
 
     problem = cast(SpatialProblem, problem)
     chain = problem.spatial_chain
@@ -72,14 +122,18 @@ def spatial_steps(problem: Problem) -> FloatArray:
     eps_p = np.concatenate([[0.0], np.full(problem.n_poses, problem.position_tolerance + SLACK)])
     eps_o = np.concatenate([[0.0], np.full(problem.n_poses, problem.orientation_tolerance)])
     eps_o[1:] += SLACK
-    moved = np.linalg.norm(np.diff(positions, axis=0), axis=1)
-    if problem.free_axis:
-        turned = axis_angle_between(rotations[1:, :, 2], rotations[:-1, :, 2])
-    else:
-        turned = rotation_angle(rotations[:-1], rotations[1:])
-    # Prismatic joints do not turn the tool: the revolute ones' sum, at most the whole sum.
-    angle = turned - eps_o[1:] - eps_o[:-1]
-    return _combine(moved - eps_p[1:] - eps_p[:-1], _longest_lever(chain), angle)
+    frames = rotations[:, :, 2] if problem.free_axis else rotations
+    return Track(positions, None, frames, eps_p, eps_o, _longest_lever(chain))
+
+
+def planar_steps(problem: PlanarProblem) -> FloatArray:
+    """The per-step bounds ``(N,)`` [rad] of a planar arm (module docstring)."""
+    return planar_track(problem).pairs(1)
+
+
+def spatial_steps(problem: Problem) -> FloatArray:
+    """The per-step bounds ``(N,)`` [rad] of a URDF arm (module docstring)."""
+    return spatial_track(problem).pairs(1)
 
 
 def _longest_lever(chain: object) -> float:
@@ -92,10 +146,24 @@ def _longest_lever(chain: object) -> float:
     return max(float(radius), 1.0 if prismatic else 0.0)
 
 
+def chain_bound(track: Track, window: int = WINDOW) -> float:
+    r"""The best chain of windows (module docstring) [rad]: the longest path
+    :math:`L_k = \max_{1 \le m \le W} L_{k-m} + w(k - m, k)`, :math:`L_0 = 0`, over poses 0..N."""
+    count = track.positions.shape[0]
+    lags = np.arange(1, min(window, count - 1) + 1)
+    weights = np.full((lags.size, count), -np.inf)  # weights[m - 1, i]: w(i, i + m)
+    for m in lags:
+        weights[m - 1, : count - m] = track.pairs(int(m))
+    longest = np.zeros(count)
+    for k in range(1, count):
+        back = lags[: min(lags.size, k)]
+        longest[k] = np.max(longest[k - back] + weights[back - 1, k - back])
+    return float(longest[-1])
+
+
 def displacement_bound(problem: Problem) -> float:
-    r""":math:`\sum_i \max(A_i, B_i / R)` [rad]: a bound of every trajectory that meets the
-    problem's poses within their tolerances (module docstring)."""
+    r"""The best chain of windows of :math:`\max(A, B / R)` [rad]: a bound of every trajectory
+    that meets the problem's poses within their tolerances (module docstring)."""
     if problem.kind == "planar":
-        return float(np.sum(planar_steps(cast(PlanarProblem, problem))))
-    steps = spatial_steps(problem)
-    return float(np.sum(steps))
+        return chain_bound(planar_track(cast(PlanarProblem, problem)))
+    return chain_bound(spatial_track(problem))
