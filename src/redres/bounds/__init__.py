@@ -42,9 +42,10 @@ EXACT = "exact tracking only (every pose met exactly): not a bound of the scenar
 
 AUTO_LAYERS_EXACT = 10
 """Layers of the exact-tracking bound's graph with ``stride = 0``."""
-AUTO_LAYERS = 6
+AUTO_LAYERS = 7
 """Layers of the tolerance bound's graph with ``stride = 0``: its boxes hold part of the
-tolerance band, so each layer costs more than with exact tracking."""
+tolerance band, so each layer costs more than with exact tracking (paper-circle, 50 s:
+gap 5.7 % with 6 layers, 3.1 % with 7, 3.5 % with 8, 4.7 % with 10)."""
 
 
 def gap(total: float | None, bound: float | None) -> float | None:
@@ -70,6 +71,7 @@ def planar_branch_and_bound(
     budget_s: float,
     stride: int = 0,
     cells_per_turn: int = 2048,
+    work: float = math.inf,
 ) -> dict[str, Any]:
     """The branch-and-bound bound of a planar arm (module docstring), as a summary block.
 
@@ -82,6 +84,8 @@ def planar_branch_and_bound(
         stride: poses per edge of the graph (module docstring); 0 picks it from the number
             of poses (:data:`AUTO_LAYERS`, :data:`AUTO_LAYERS_EXACT`).
         cells_per_turn: initial cells per turn of each redundant coordinate and branch.
+        work: work budget, box-to-box distances
+            (:func:`~redres.bounds.branch_and_bound.refine_bound`).
     """
     from redres.bounds import planar as bp
     from redres.bounds.branch_and_bound import initial_cells, refine_bound
@@ -114,7 +118,9 @@ def planar_branch_and_bound(
     # joints by about its change over the arm's shortest link [rad/m], its angle one to one.
     scale = np.concatenate([np.ones(r), np.full(2, 1.0 / float(np.min(robot.link_lengths))), [1.0]])
     cells = initial_cells(boxes, counts)
-    outcome = refine_bound(start, cells, enclose, wraps, upper, gap_target, budget_s, scale=scale)
+    outcome = refine_bound(
+        start, cells, enclose, wraps, upper, gap_target, budget_s, scale=scale, max_work=work
+    )
     # The verifier accepts a first row within SLACK of the initial joints per joint.
     bound = max(0.0, outcome.bound - problem.n_joints * SLACK)
     return {
@@ -133,6 +139,7 @@ def planar_branch_and_bound(
         "rounds": outcome.rounds,
         "cells": outcome.cells,
         "layers": int(poses.size),
+        "work": outcome.work,
         "time_s": outcome.seconds,
     }
 
@@ -161,6 +168,7 @@ def lower_bound_info(
     exact_total: float | None = None,
     stride: int = 0,
     cells_per_turn: int = 2048,
+    work: float = math.inf,
 ) -> dict[str, Any]:
     """The ``lower_bound`` block of a result's info: the best proven bound of the scenario,
     how it was found, and (planar, with a budget) the exact-tracking problem's own bound.
@@ -169,10 +177,12 @@ def lower_bound_info(
         problem: the problem solved.
         total: the method's Σ|Δq| [rad], a feasible total of the scenario.
         gap_target: the branch-and-bound's target gap.
-        budget_s: the branch-and-bound's time budget [s], split between the two problems;
-            0 runs the displacement bound only.
+        budget_s: the branch-and-bound's time budget [s] (``inf``: none), split between the
+            two problems; 0 runs the displacement bound only.
         exact_total: a feasible exact-tracking total [rad] (planar), for that problem's bound.
         stride, cells_per_turn: as :func:`planar_branch_and_bound`.
+        work: the branch-and-bound's work budget (box-to-box distances, the same on every
+            machine), split as the time; 0 runs the displacement bound only.
     """
     from redres.bounds.displacement import displacement_bound
 
@@ -181,29 +191,40 @@ def lower_bound_info(
     info: dict[str, Any] = {
         "lower_bound_l1": fallback,
         "bounds": SCENARIO,
-        "method": "tool displacement over lever arm, tolerances subtracted",
+        "method": "tool displacement over lever arm, windows of poses, tolerances subtracted",
         "displacement_bound_l1": fallback,
     }
     # the planar kind's closed form, with a redundant coordinate (n >= 4)
     planar = problem.kind == "planar" and problem.n_joints >= 4
-    if budget_s > 0.0 and planar:
+    if budget_s > 0.0 and work > 0.0 and planar:
         problem = cast(PlanarProblem, problem)
+        spent = 0
         if exact_total is not None:
             # exact tracking first: it meets its gap soonest, and leaves the rest of the budget
-            info["exact_tracking"] = planar_branch_and_bound(
-                problem, exact_total, True, gap_target, 0.5 * budget_s, stride, cells_per_turn
+            info["exact_tracking"] = exact = planar_branch_and_bound(
+                problem,
+                exact_total,
+                True,
+                gap_target,
+                0.5 * budget_s,
+                stride,
+                cells_per_turn,
+                0.5 * work,
             )
+            spent = exact["work"]
         rest = budget_s - (time.perf_counter() - clock)
         tolerant = planar_branch_and_bound(
-            problem, total, False, gap_target, max(rest, 0.0), stride, cells_per_turn
+            problem, total, False, gap_target, max(rest, 0.0), stride, cells_per_turn, work - spent
         )
         info["branch_and_bound"] = tolerant
         if tolerant["lower_bound_l1"] > fallback:
             info["lower_bound_l1"] = tolerant["lower_bound_l1"]
             info["method"] = tolerant["method"]
-    elif budget_s > 0.0:
+    elif budget_s > 0.0 and work > 0.0:
         info["branch_and_bound"] = "not run: it needs a planar arm's closed-form self-motion"
     info["target_gap"] = gap_target
+    info["work_budget"] = work if math.isfinite(work) else None
+    info["time_budget_s"] = budget_s if math.isfinite(budget_s) else None
     info["gap"] = gap(total, info["lower_bound_l1"])
     info["met"] = info["gap"] is not None and info["gap"] <= gap_target
     info["time_s"] = time.perf_counter() - clock

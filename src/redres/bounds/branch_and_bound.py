@@ -10,8 +10,10 @@ an upper bound U (a feasible total, the global method's) and a threshold :math:`
 * every other cell is halved along its widest coordinate, which can only shrink the
   enclosures, so the next L is at least as good;
 
-until :math:`(U - \min(T, L)) / U` meets the target gap, the time budget ends, or the cells
-reach their cap. Each round's :math:`\min(T, L)` is a bound, so the best of them is reported.
+until :math:`(U - \min(T, L)) / U` meets the target gap, the work or the time budget ends, or
+the cells reach their cap. The work budget counts box-to-box distances (the dense passes over
+them take most of the time), so it stops at the same round, with the same bound, on every
+machine. Each round's :math:`\min(T, L)` is a bound, so the best of them is reported.
 """
 
 from __future__ import annotations
@@ -73,9 +75,11 @@ class Refinement:
         bound: the best proven bound [rad] (``-inf`` if none was found).
         rounds: rounds run.
         cells: live cells summed over the poses at the end.
-        stopped: ``"gap met"``, ``"time budget"``, ``"cell cap"`` or ``"no feasible cell"``.
+        stopped: ``"gap met"``, ``"work budget"``, ``"time budget"``, ``"cell cap"`` or
+            ``"no feasible cell"``.
         history: the bound after each round [rad].
         seconds: time taken [s].
+        work: box-to-box distances evaluated.
     """
 
     bound: float
@@ -84,6 +88,7 @@ class Refinement:
     stopped: str
     history: tuple[float, ...]
     seconds: float
+    work: int
 
 
 def initial_cells(ranges: list[FloatArray], counts: np.ndarray, branches: int = 2) -> list[Cells]:
@@ -114,6 +119,7 @@ def refine_bound(
     splits: int | None = None,
     threshold: float | None = None,
     scale: FloatArray | None = None,
+    max_work: float = np.inf,
 ) -> Refinement:
     """Branch-and-bound rounds (module docstring) from the cover ``cells``.
 
@@ -132,12 +138,15 @@ def refine_bound(
         threshold: T of the module docstring (default U).
         scale: ``(d,)`` weights of the coordinates' widths when choosing the one to halve
             (default 1 each).
+        max_work: work budget, box-to-box distances (module docstring); a round started is
+            finished.
     """
     clock = time.perf_counter()
     cut = upper if threshold is None else min(threshold, upper)
     best = -np.inf
     history: list[float] = []
     rounds = 0
+    work = 0
     stopped = "time budget"
     while True:
         layers: list[Layer] = []
@@ -147,6 +156,8 @@ def refine_bound(
             phase = None if box.phase is None else box.phase[box.possible]
             layers.append(Layer(box.centre[box.possible], box.radius[box.possible], phase))
         paths = box_paths(start, layers, wraps)
+        sizes = np.array([1] + [layer.centre.shape[0] for layer in layers], dtype=np.int64)
+        work += int(sizes[0] * sizes[1] + 2 * np.sum(sizes[1:-1] * sizes[2:]))  # both passes
         rounds += 1
         if not np.isfinite(paths.bound) and paths.path.size == 0:
             # Some pose has no possible cell: no trajectory exists, every total is a bound.
@@ -158,6 +169,9 @@ def refine_bound(
         history.append(best)
         if upper - best <= gap * upper:
             stopped = "gap met"
+            break
+        if work >= max_work:
+            stopped = "work budget"
             break
         if time.perf_counter() - clock >= budget_s:
             break
@@ -187,4 +201,5 @@ def refine_bound(
         stopped,
         tuple(history),
         time.perf_counter() - clock,
+        work,
     )

@@ -290,7 +290,13 @@ def _result(
         from redres.bounds import lower_bound_info
 
         total = float(np.sum(np.abs(np.diff(full, axis=0))))
-        info["lower_bound"] = lower_bound_info(problem, total, options.gap, options.bound_time_s)
+        info["lower_bound"] = lower_bound_info(
+            problem,
+            total,
+            options.gap,
+            options.bound_time_s,
+            work=options.bound_work_per_pose * problem.n_poses,
+        )
     return Result(
         method="dynamic_programming",
         trajectory=full,

@@ -187,6 +187,7 @@ def _lower_bound(
         exact_total=exact,
         stride=options.bound_stride,
         cells_per_turn=options.bound_cells,
+        work=options.bound_work_per_pose * problem.n_poses,
     )
 
 

@@ -14,6 +14,11 @@ options load without the compiled kernels; :mod:`.samples` documents the choices
 
 IkBackend = Literal["auto", "eaik", "numeric"]
 
+BOUND_WORK_PER_POSE = 5e6
+"""Default work budget per pose of ``dynamic_programming``'s lower bound (box-to-box
+distances, :mod:`redres.bounds.branch_and_bound`): paper-circle's tolerance bound reaches a
+3 % gap with it (docs/lower-bound.md)."""
+
 
 def parse_locked_joints(text: str) -> tuple[int, ...] | None:
     """``"auto"`` -> None, ``"3"`` or ``"3, 7"`` -> joint numbers (from 1)."""
@@ -178,8 +183,13 @@ class DynamicProgrammingOptions:
             ``--scheduler``); empty: local.
         gap: the target of the lower bound's refinement, (total − bound) / total
             (:mod:`redres.bounds`).
-        bound_time_s: time budget of the lower bound's branch-and-bound [s] (planar arms);
-            0: only the tool-displacement bound, which takes no time.
+        bound_work_per_pose: work budget of the lower bound's branch-and-bound (planar arms)
+            per pose of the path, in box-to-box distances: it stops at the same round on every
+            machine (about 3e7 a CPU second on a 2-core EPYC), and scales with the path as the
+            global method's own time does (paper-circle: 6e8, about 4 × its solve's CPU time);
+            0: only the tool-displacement bound, which takes milliseconds.
+        bound_time_s: time budget of the lower bound's branch-and-bound [s] on top of the
+            work budget (inf: none; 0: only the tool-displacement bound).
         bound_stride: poses per edge of the bound's graph (1: every pose; 0: 6 layers with
             the tolerance, 10 with exact tracking).
         bound_cells: initial cells per turn of the redundant coordinates, per branch.
@@ -202,7 +212,8 @@ class DynamicProgrammingOptions:
     workers: int = 1
     scheduler: str = ""
     gap: float = 0.01
-    bound_time_s: float = 0.0
+    bound_work_per_pose: float = BOUND_WORK_PER_POSE
+    bound_time_s: float = float("inf")
     bound_stride: int = 0
     bound_cells: int = 2048
     seed_methods: str = ""
@@ -211,6 +222,12 @@ class DynamicProgrammingOptions:
         parse_locked_joints(self.locked_joints)
         seed_method_names(self.seed_methods)
         _require("gap", self.gap, 0.0 <= self.gap < 1.0, "a number in [0, 1)")
+        _require(
+            "bound_work_per_pose",
+            self.bound_work_per_pose,
+            self.bound_work_per_pose >= 0.0,
+            "a number >= 0",
+        )
         _require("bound_time_s", self.bound_time_s, self.bound_time_s >= 0.0, "a number >= 0")
         _require("bound_stride", self.bound_stride, self.bound_stride >= 0, "an integer >= 0")
         _require("bound_cells", self.bound_cells, self.bound_cells >= 2, "an integer >= 2")
