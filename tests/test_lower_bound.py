@@ -195,6 +195,40 @@ def test_planar_bound_is_below_the_brute_force_optimum(seed: int, poses: int, st
     assert exact_block["lower_bound_l1"] >= 0.5 * brute
 
 
+@settings(max_examples=6, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(3, 8), st.sampled_from([1, 2]))
+def test_tolerance_bound_is_below_a_known_feasible_trajectory(
+    seed: int, poses: int, stride: int
+) -> None:
+    """A random arm and joint path; the targets are its poses moved by random offsets inside
+    the tolerance box, so the path meets them all: its motion is a feasible total of the
+    tolerance problem (no obstacle), and the bound must not exceed it."""
+    rng = np.random.default_rng(seed)
+    robot = _random_arm(rng)
+    n = robot.n_joints
+    q = np.cumsum(rng.normal(0.0, rng.choice([0.02, 0.2]), (poses + 1, n)), axis=0)
+    tolerance = np.array([rng.uniform(0.0005, 0.005)] * 2 + [rng.uniform(0.001, 0.02)])
+    offsets = tolerance * rng.uniform(-1.0, 1.0, (poses, 3))
+    base = _planar(paper_text(poses))
+    problem = dataclasses.replace(
+        base,
+        robot=robot,
+        targets=robot.end_effector_pose(q[1:]) + offsets,
+        initial_joints=q[0],
+        tolerance=tolerance,
+        obstacles=(),
+        control_points=np.zeros((0, 2)),
+        clearance_links=(),
+        step_bounds=None,
+    )
+    motion = float(np.sum(np.abs(wrap_to_pi(np.diff(q, axis=0)))))
+    info = lower_bound_info(problem, motion, 0.0, float("inf"), stride=stride, work=3e6)
+    assert info["displacement_bound_l1"] <= motion + 1e-9
+    # A far upper bound: the bound is then the box graph's own, never capped by the total.
+    block = planar_branch_and_bound(problem, 1e3, False, 0.0, float("inf"), stride, 256, 3e6)
+    assert 0.0 < block["lower_bound_l1"] <= motion + 1e-9
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(3, 12))
 def test_displacement_bound_is_below_any_step_between_poses(seed: int, poses: int) -> None:
@@ -248,3 +282,16 @@ def test_bound_is_below_every_methods_verified_total(method: str) -> None:
     else:
         assert run.summary["lower_bound_l1"] is None and run.summary["gap"] is None
         assert "no lower bound" in run.summary["lower_bound"]["reason"]
+
+
+def test_work_budget_gives_the_same_bound_on_every_run() -> None:
+    """The work budget stops at a count of box distances, not a time: the same round, the
+    same bound, whatever the machine's load (a time budget would not repeat)."""
+    problem = _planar(paper_text(12))
+    runs = [
+        planar_branch_and_bound(problem, 100.0, False, 0.0, float("inf"), 0, 256, 2e6)
+        for _ in range(2)
+    ]
+    assert runs[0]["stopped"] == "work budget" and runs[0]["work"] >= 2e6
+    keys = ("lower_bound_l1", "rounds", "cells", "work")
+    assert [runs[0][k] for k in keys] == [runs[1][k] for k in keys]

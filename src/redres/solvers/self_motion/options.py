@@ -190,7 +190,7 @@ class DynamicProgrammingOptions:
             0: only the tool-displacement bound, which takes milliseconds.
         bound_time_s: time budget of the lower bound's branch-and-bound [s] on top of the
             work budget (inf: none; 0: only the tool-displacement bound).
-        bound_stride: poses per edge of the bound's graph (1: every pose; 0: 6 layers with
+        bound_stride: poses per edge of the bound's graph (1: every pose; 0: 7 layers with
             the tolerance, 10 with exact tracking).
         bound_cells: initial cells per turn of the redundant coordinates, per branch.
     """
