@@ -190,6 +190,9 @@ def test_planar_bound_is_below_the_brute_force_optimum(seed: int, poses: int, st
     for exact in (True, False):
         block = planar_branch_and_bound(problem, brute, exact, 0.001, 1.0, stride, 256)
         assert block["lower_bound_l1"] <= brute + 1e-9
+        # with a far upper bound nothing caps the box graph's own bound at the brute force's
+        far = planar_branch_and_bound(problem, 1e3, exact, 0.0, np.inf, stride, 256, 2e6)
+        assert 0.0 < far["lower_bound_l1"] <= brute + 1e-9
     # the exact-tracking bound is not a trivial one on these tiny paths
     exact_block = planar_branch_and_bound(problem, brute, True, 0.001, 2.0, 1, 512)
     assert exact_block["lower_bound_l1"] >= 0.5 * brute
@@ -277,6 +280,7 @@ def test_bound_is_below_every_methods_verified_total(method: str) -> None:
     total = run.summary["total_displacement_l1"]
     info = lower_bound_info(problem, total, 0.01, 2.0, exact_total=total)
     assert 0.0 < info["lower_bound_l1"] <= total
+    assert "left out" in info["relaxation"]
     if method == "dynamic_programming":
         assert run.summary["lower_bound_l1"] <= total and 0.0 <= run.summary["gap"] < 1.0
     else:

@@ -38,6 +38,8 @@ from redres.verify.verdict import SLACK
 
 SCENARIO = "the scenario (every pose within its tolerance; the step box left out)"
 EXACT = "exact tracking only (every pose met exactly): not a bound of the scenario's tolerance"
+DISPLACEMENT_LEFT_OUT = "clearance, joint limits, the step box and the redundancy left out"
+"""What the displacement bound's relaxation drops (each only adds trajectories)."""
 
 
 AUTO_LAYERS_EXACT = 10
@@ -192,6 +194,7 @@ def lower_bound_info(
         "lower_bound_l1": fallback,
         "bounds": SCENARIO,
         "method": "tool displacement over lever arm, windows of poses, tolerances subtracted",
+        "relaxation": DISPLACEMENT_LEFT_OUT,
         "displacement_bound_l1": fallback,
     }
     # the planar kind's closed form, with a redundant coordinate (n >= 4)
@@ -220,6 +223,7 @@ def lower_bound_info(
         if tolerant["lower_bound_l1"] > fallback:
             info["lower_bound_l1"] = tolerant["lower_bound_l1"]
             info["method"] = tolerant["method"]
+            info["relaxation"] = "the step box left out; clearance: " + tolerant["clearance"]
     elif budget_s > 0.0 and work > 0.0:
         info["branch_and_bound"] = "not run: it needs a planar arm's closed-form self-motion"
     info["target_gap"] = gap_target
