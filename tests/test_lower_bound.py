@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -299,3 +301,28 @@ def test_work_budget_gives_the_same_bound_on_every_run() -> None:
     assert runs[0]["stopped"] == "work budget" and runs[0]["work"] >= 2e6
     keys = ("lower_bound_l1", "rounds", "cells", "work")
     assert [runs[0][k] for k in keys] == [runs[1][k] for k in keys]
+
+
+def test_ctrl_c_in_the_bound_keeps_the_complete_path(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C while the branch-and-bound runs: the solved path is kept whole, with the
+    displacement bound, and the run says it was interrupted (exit 130)."""
+    import redres.bounds
+    from redres.cli import main
+
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(redres.bounds, "planar_branch_and_bound", interrupted)
+    scenario, out = tmp_path / "p.toml", tmp_path / "res"
+    scenario.write_text(paper_text(12))
+    argv = ["run", str(scenario), "--method", "dynamic_programming", "--out", str(out)]
+    assert main(argv) == 130
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["verified"]
+    assert "during the lower bound" in summary["message"]
+    assert "(12 of 12 poses)" in summary["message"]
+    block = summary["lower_bound"]
+    assert block["lower_bound_l1"] == block["displacement_bound_l1"] > 0.0
+    assert summary["lower_bound_l1"] <= summary["total_displacement_l1"]

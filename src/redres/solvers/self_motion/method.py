@@ -125,9 +125,16 @@ def run_dynamic_programming(
     failed = next((r.pose for r in records if not r.met), None)
     status = Status.SUCCESS if failed is None else Status.INFEASIBLE
     message = all_met_message(problem.n_poses) if failed is None else _failure(records, failed)
+    bound_interrupted = False
     if failed is None:
-        info["lower_bound"] = _lower_bound(problem, path.trajectory, options, info)
-    return Result(
+        try:
+            info["lower_bound"] = _lower_bound(problem, path.trajectory, options, info)
+        except KeyboardInterrupt:
+            # Ctrl-C in the bound's branch-and-bound: the path is complete, keep it, with the
+            # displacement bound (milliseconds).
+            info["lower_bound"] = _lower_bound(problem, path.trajectory, options, info, 0.0)
+            bound_interrupted = True
+    result = Result(
         method="dynamic_programming",
         trajectory=path.trajectory,
         steps=tuple(records),
@@ -139,6 +146,9 @@ def run_dynamic_programming(
         wall_time_s=time.perf_counter() - start,
         info=info,
     )
+    if bound_interrupted:
+        return _stopped(result, "the lower bound", "complete, the bound the displacement's", start)
+    return result
 
 
 def _no_seed(problem: PlanarProblem) -> Result:
@@ -173,8 +183,10 @@ def _lower_bound(
     trajectory: FloatArray,
     options: DynamicProgrammingOptions,
     info: dict[str, Any],
+    work_per_pose: float | None = None,
 ) -> dict[str, Any]:
-    """The proven bound of the least Σ|Δq| (:mod:`redres.bounds`) against this path's."""
+    """The proven bound of the least Σ|Δq| (:mod:`redres.bounds`) against this path's
+    (``work_per_pose``: instead of the option's)."""
     from redres.bounds import lower_bound_info
 
     total = float(np.sum(np.abs(np.diff(trajectory, axis=0))))  # continuous rows: wrapped steps
@@ -187,7 +199,8 @@ def _lower_bound(
         exact_total=exact,
         stride=options.bound_stride,
         cells_per_turn=options.bound_cells,
-        work=options.bound_work_per_pose * problem.n_poses,
+        work=(options.bound_work_per_pose if work_per_pose is None else work_per_pose)
+        * problem.n_poses,
     )
 
 
