@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +15,7 @@ import redres
 from redres.bounds import intervals as iv
 from redres.bounds import lower_bound_info, planar_branch_and_bound
 from redres.bounds.boxes import Layer, box_paths
-from redres.bounds.displacement import planar_steps, spatial_steps
+from redres.bounds.displacement import displacement_bound, planar_steps, spatial_steps
 from redres.bounds.planar import enclose, wrapping
 from redres.core.kinds import kind_of
 from redres.planar.problem import PlanarProblem
@@ -116,6 +118,45 @@ def test_box_paths_of_points_is_the_shortest_path() -> None:
     assert wide.bound <= paths.bound
 
 
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.5), st.floats(0.0, 0.05))
+def test_phase_coupled_box_distance_is_below_every_step_between_the_boxes(
+    seed: int, width: float, phase_width: float
+) -> None:
+    """Boxes drawn round configurations a, b (φ = Σq inside each box's phase interval): the
+    coupled edge weight is at most every step between configurations of the two boxes that
+    keep Σq in the phase intervals, and at least the plain box distance."""
+    rng = np.random.default_rng(seed)
+    n, k = 4, 30
+    wraps = rng.uniform(size=n) < 0.8
+    q_a = rng.uniform(-np.pi, np.pi, (k, n))
+    q_b = q_a + rng.normal(0.0, rng.choice([0.05, 0.5, 2.0]), (k, n))
+
+    def box(q: np.ndarray) -> Layer:
+        radius = width * rng.uniform(size=q.shape)
+        centre = q + radius * rng.uniform(-1.0, 1.0, q.shape)
+        half = phase_width * rng.uniform(size=k)
+        phase = np.sum(q, axis=1) + half * rng.uniform(-1.0, 1.0, k)
+        return Layer(centre, radius, np.stack([phase, half], axis=1))
+
+    prev, nxt = box(q_a), box(q_b)
+    for b in range(k):  # a one-box previous layer: the edge weight alone, to every next box
+        one = Layer(prev.centre[b : b + 1], prev.radius[b : b + 1], prev.phase[b : b + 1])
+        coupled = _edges(one, nxt, wraps)
+        plain = _edges(Layer(one.centre, one.radius), Layer(nxt.centre, nxt.radius), wraps)
+        step = q_b - q_a[b]
+        step = np.where(wraps, wrap_to_pi(step), step)
+        assert np.all(coupled >= plain - 1e-12)
+        assert coupled[b] <= np.sum(np.abs(step[b])) + 1e-12
+
+
+def _edges(prev: Layer, nxt: Layer, wraps: np.ndarray) -> np.ndarray:
+    """The edge weights from a one-box layer to every box of ``nxt``."""
+    from redres.bounds.boxes import _relax
+
+    return _relax(np.zeros(1), prev, nxt, wraps)[0]
+
+
 def _planar(text: str) -> PlanarProblem:
     scenario = parse_scenario(text)
     problem = kind_of(scenario).build_problem(scenario)
@@ -151,23 +192,63 @@ def test_planar_bound_is_below_the_brute_force_optimum(seed: int, poses: int, st
     for exact in (True, False):
         block = planar_branch_and_bound(problem, brute, exact, 0.001, 1.0, stride, 256)
         assert block["lower_bound_l1"] <= brute + 1e-9
+        # with a far upper bound nothing caps the box graph's own bound at the brute force's
+        far = planar_branch_and_bound(problem, 1e3, exact, 0.0, np.inf, stride, 256, 2e6)
+        assert 0.0 < far["lower_bound_l1"] <= brute + 1e-9
     # the exact-tracking bound is not a trivial one on these tiny paths
     exact_block = planar_branch_and_bound(problem, brute, True, 0.001, 2.0, 1, 512)
     assert exact_block["lower_bound_l1"] >= 0.5 * brute
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.integers(0, 2**32 - 1))
-def test_displacement_bound_is_below_any_step_between_poses(seed: int) -> None:
-    """Targets made of a random trajectory's own poses: every step costs at least its bound."""
+@settings(max_examples=6, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(3, 8), st.sampled_from([1, 2]))
+def test_tolerance_bound_is_below_a_known_feasible_trajectory(
+    seed: int, poses: int, stride: int
+) -> None:
+    """A random arm and joint path; the targets are its poses moved by random offsets inside
+    the tolerance box, so the path meets them all: its motion is a feasible total of the
+    tolerance problem (no obstacle), and the bound must not exceed it."""
     rng = np.random.default_rng(seed)
-    problem = _planar(paper_text(3))
-    q = np.cumsum(rng.normal(0.0, 0.3, (4, 4)), axis=0)
+    robot = _random_arm(rng)
+    n = robot.n_joints
+    q = np.cumsum(rng.normal(0.0, rng.choice([0.02, 0.2]), (poses + 1, n)), axis=0)
+    tolerance = np.array([rng.uniform(0.0005, 0.005)] * 2 + [rng.uniform(0.001, 0.02)])
+    offsets = tolerance * rng.uniform(-1.0, 1.0, (poses, 3))
+    base = _planar(paper_text(poses))
+    problem = dataclasses.replace(
+        base,
+        robot=robot,
+        targets=robot.end_effector_pose(q[1:]) + offsets,
+        initial_joints=q[0],
+        tolerance=tolerance,
+        obstacles=(),
+        control_points=np.zeros((0, 2)),
+        clearance_links=(),
+        step_bounds=None,
+    )
+    motion = float(np.sum(np.abs(wrap_to_pi(np.diff(q, axis=0)))))
+    info = lower_bound_info(problem, motion, 0.0, float("inf"), stride=stride, work=3e6)
+    assert info["displacement_bound_l1"] <= motion + 1e-9
+    # A far upper bound: the bound is then the box graph's own, never capped by the total.
+    block = planar_branch_and_bound(problem, 1e3, False, 0.0, float("inf"), stride, 256, 3e6)
+    assert 0.0 < block["lower_bound_l1"] <= motion + 1e-9
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(3, 12))
+def test_displacement_bound_is_below_any_step_between_poses(seed: int, poses: int) -> None:
+    """Targets made of a random trajectory's own poses: every step costs at least its bound,
+    and the whole trajectory at least the chain of windows."""
+    rng = np.random.default_rng(seed)
+    problem = _planar(paper_text(poses))
+    q = np.cumsum(rng.normal(0.0, rng.choice([0.03, 0.3]), (poses + 1, 4)), axis=0)
     targets = problem.robot.end_effector_pose(q[1:])
     moved = dataclasses.replace(problem, targets=targets, initial_joints=q[0])
     steps = planar_steps(moved)
     motion = np.sum(np.abs(wrap_to_pi(np.diff(q, axis=0))), axis=1)
     assert np.all(steps <= motion + 1e-12)
+    # the chain of windows: at most the whole motion, at least the steps' sum
+    assert np.sum(steps) - 1e-12 <= displacement_bound(moved) <= np.sum(motion) + 1e-12
 
 
 @pytest.mark.parametrize("name", ["ur5-seam", "panda-circle"])
@@ -181,7 +262,7 @@ def test_spatial_displacement_bound_is_below_any_step_between_poses(name: str) -
     rng = np.random.default_rng(5)
     chain = problem.spatial_chain
     for _ in range(20):
-        steps_q = rng.normal(0.0, 0.2, (4, chain.n_joints))
+        steps_q = rng.normal(0.0, rng.choice([0.01, 0.2]), (9, chain.n_joints))
         q = np.asarray(problem.initial_joints) + np.cumsum(steps_q, axis=0)
         rot, pos = chain.tip_transform(q[1:])
         targets = np.concatenate([pos, matrix_to_quaternion(rot)], axis=1)
@@ -189,6 +270,7 @@ def test_spatial_displacement_bound_is_below_any_step_between_poses(name: str) -
         steps = spatial_steps(moved)
         motion = np.sum(np.abs(np.diff(q, axis=0)), axis=1)
         assert np.all(steps <= motion + 1e-12)
+        assert np.sum(steps) - 1e-12 <= displacement_bound(moved) <= np.sum(motion) + 1e-12
 
 
 @pytest.mark.parametrize("method", ["self_motion", "dynamic_programming", "pattern_search"])
@@ -200,8 +282,47 @@ def test_bound_is_below_every_methods_verified_total(method: str) -> None:
     total = run.summary["total_displacement_l1"]
     info = lower_bound_info(problem, total, 0.01, 2.0, exact_total=total)
     assert 0.0 < info["lower_bound_l1"] <= total
+    assert "left out" in info["relaxation"]
     if method == "dynamic_programming":
         assert run.summary["lower_bound_l1"] <= total and 0.0 <= run.summary["gap"] < 1.0
     else:
         assert run.summary["lower_bound_l1"] is None and run.summary["gap"] is None
         assert "no lower bound" in run.summary["lower_bound"]["reason"]
+
+
+def test_work_budget_gives_the_same_bound_on_every_run() -> None:
+    """The work budget stops at a count of box distances, not a time: the same round, the
+    same bound, whatever the machine's load (a time budget would not repeat)."""
+    problem = _planar(paper_text(12))
+    runs = [
+        planar_branch_and_bound(problem, 100.0, False, 0.0, float("inf"), 0, 256, 2e6)
+        for _ in range(2)
+    ]
+    assert runs[0]["stopped"] == "work budget" and runs[0]["work"] >= 2e6
+    keys = ("lower_bound_l1", "rounds", "cells", "work")
+    assert [runs[0][k] for k in keys] == [runs[1][k] for k in keys]
+
+
+def test_ctrl_c_in_the_bound_keeps_the_complete_path(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C while the branch-and-bound runs: the solved path is kept whole, with the
+    displacement bound, and the run says it was interrupted (exit 130)."""
+    import redres.bounds
+    from redres.cli import main
+
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(redres.bounds, "planar_branch_and_bound", interrupted)
+    scenario, out = tmp_path / "p.toml", tmp_path / "res"
+    scenario.write_text(paper_text(12))
+    argv = ["run", str(scenario), "--method", "dynamic_programming", "--out", str(out)]
+    assert main(argv) == 130
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["verified"]
+    assert "during the lower bound" in summary["message"]
+    assert "(12 of 12 poses)" in summary["message"]
+    block = summary["lower_bound"]
+    assert block["lower_bound_l1"] == block["displacement_bound_l1"] > 0.0
+    assert summary["lower_bound_l1"] <= summary["total_displacement_l1"]

@@ -288,6 +288,12 @@ def _result(
         from redres.bounds import lower_bound_info
 
         total = result.total_displacement_l1
-        bound = lower_bound_info(problem, total, options.gap, options.bound_time_s)
+        bound = lower_bound_info(
+            problem,
+            total,
+            options.gap,
+            options.bound_time_s,
+            work=options.bound_work_per_pose * problem.n_poses,
+        )
         result = dataclasses.replace(result, info={**info, "lower_bound": bound})
     return dataclasses.replace(result, wall_time_s=time.perf_counter() - start_time)

@@ -131,7 +131,16 @@ def run_dynamic_programming(
         info=info,
     )
     if result.success:
-        bound = _lower_bound(problem, path.trajectory, options, info)
+        try:
+            bound = _lower_bound(problem, path.trajectory, options, info)
+        except KeyboardInterrupt:
+            # Ctrl-C in the bound's branch-and-bound: the path is complete, keep it, with the
+            # displacement bound (milliseconds).
+            bound = _lower_bound(problem, path.trajectory, options, info, 0.0)
+            result = dataclasses.replace(result, info={**info, "lower_bound": bound})
+            return _stopped(
+                result, "the lower bound", "complete, the bound the displacement's", start
+            )
         result = dataclasses.replace(result, info={**info, "lower_bound": bound})
     return dataclasses.replace(result, wall_time_s=time.perf_counter() - start)
 
@@ -156,8 +165,10 @@ def _lower_bound(
     trajectory: FloatArray,
     options: DynamicProgrammingOptions,
     info: dict[str, Any],
+    work_per_pose: float | None = None,
 ) -> dict[str, Any]:
-    """The proven bound of the least Σ|Δq| (:mod:`redres.bounds`) against this path's."""
+    """The proven bound of the least Σ|Δq| (:mod:`redres.bounds`) against this path's
+    (``work_per_pose``: instead of the option's)."""
     from redres.bounds import lower_bound_info
 
     total = float(np.sum(np.abs(np.diff(trajectory, axis=0))))  # continuous rows: wrapped steps
@@ -170,6 +181,8 @@ def _lower_bound(
         exact_total=exact,
         stride=options.bound_stride,
         cells_per_turn=options.bound_cells,
+        work=(options.bound_work_per_pose if work_per_pose is None else work_per_pose)
+        * problem.n_poses,
     )
 
 
