@@ -70,7 +70,8 @@ def spatial_steps(problem: Problem) -> FloatArray:
     rotations = np.concatenate([rot0[None], problem.target_rotation(problem.targets)])
     positions = np.vstack([pos0, problem.targets[:, :3]])
     eps_p = np.concatenate([[0.0], np.full(problem.n_poses, problem.position_tolerance + SLACK)])
-    eps_o = np.concatenate([[0.0], np.full(problem.n_poses, problem.orientation_tolerance)])
+    # a welder's angles: the largest angle their box allows (the bound must relax, not tighten)
+    eps_o = np.concatenate([[0.0], np.full(problem.n_poses, problem.orientation_radius)])
     eps_o[1:] += SLACK
     moved = np.linalg.norm(np.diff(positions, axis=0), axis=1)
     if problem.free_axis:

@@ -126,9 +126,10 @@ class Problem(ABC):
         component (the first-order model, with :meth:`task_jacobian`)."""
 
     @abstractmethod
-    def task_jacobian(self, q: FloatArray) -> FloatArray:
+    def task_jacobian(self, q: FloatArray, target: FloatArray | None = None) -> FloatArray:
         """Jacobian J ``(m, n)`` paired with :meth:`task_residual`: :math:`\\dot r = -J \\dot q`
-        (moving by :math:`J^+ r` reduces r)."""
+        (moving by :math:`J^+ r` reduces r). ``target``: the pose, for a residual measured in
+        the pose's own frame (a welder's angles); other problems ignore it."""
 
     @abstractmethod
     def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -141,7 +142,7 @@ class Problem(ABC):
         """Task residual, task Jacobian, clearances and their Jacobian at one configuration
         (a kind may compute the four in one pass)."""
         clearances, jacobian = self.clearance_jacobian(q)
-        return self.task_residual(q, target), self.task_jacobian(q), clearances, jacobian
+        return self.task_residual(q, target), self.task_jacobian(q, target), clearances, jacobian
 
     def reach_shortfall(self, target: FloatArray) -> float:
         """How far [m] the target lies outside the arm's reach (0 if inside or unknown)."""

@@ -138,7 +138,7 @@ class PlanarProblem(Problem):
         diff = np.asarray(target, dtype=float) - self.robot.end_effector_pose(q)
         return np.concatenate([diff[:2], wrap_to_pi(diff[2:])])
 
-    def task_jacobian(self, q: FloatArray) -> FloatArray:
+    def task_jacobian(self, q: FloatArray, target: FloatArray | None = None) -> FloatArray:
         """Jacobian ``(3, n)`` of the pose, paired with :meth:`task_residual`."""
         return self.robot.jacobian(q)
 

@@ -17,6 +17,17 @@ def _finite_or_none(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def _weld_angles(verification: Verification) -> dict[str, float]:
+    """``max_travel_angle_deg``, ``max_work_angle_deg`` (and ``max_twist_angle_deg`` where the
+    twist is bounded) where the verifier measured them; nothing otherwise."""
+    figures = {
+        "max_travel_angle_deg": verification.max_travel_angle_rad,
+        "max_work_angle_deg": verification.max_work_angle_rad,
+        "max_twist_angle_deg": verification.max_twist_angle_rad,
+    }
+    return {key: math.degrees(value) for key, value in figures.items() if value is not None}
+
+
 def summary_dict(
     scenario: Scenario, result: Result, verification: Verification, options: dict[str, Any]
 ) -> dict[str, Any]:
@@ -37,6 +48,8 @@ def summary_dict(
         **summary_fields(result.method, result.info, result.total_displacement_l1),
         "max_position_error_m": verification.max_position_error_m,
         "max_orientation_error_deg": math.degrees(verification.max_orientation_error_rad),
+        # a welder's angles (travel_angle_deg, work_angle_deg): the verifier's largest ones
+        **_weld_angles(verification),
         "min_clearance_m": _finite_or_none(verification.min_clearance_m),
         # planar: what kept d0, where the minimum is, and the whole links' own minimum
         **kind_of(scenario).clearance_summary(scenario, result.trajectory),

@@ -53,6 +53,15 @@ class Table:
     def has(self, name: str) -> bool:
         return name in self.data
 
+    def all_or_none(self, names: Sequence[str]) -> bool:
+        """Whether the keys ``names`` are given, which must be all of them or none; a one-line
+        error names the first missing one otherwise."""
+        given = [name for name in names if name in self.data]
+        if given and len(given) < len(names):
+            missing = next(name for name in names if name not in self.data)
+            raise self.error(missing, f"missing: give {' and '.join(names)} together, or none")
+        return bool(given)
+
     def raw(self, name: str, default: Any = _MISSING) -> Any:
         if name in self.data:
             return self.data[name]
@@ -87,9 +96,12 @@ class Table:
         above: float | None = None,
         at_least: float | None = None,
         at_most: float | None = None,
+        below: float | None = None,
     ) -> float:
         value = self.raw(name, default)
-        return check_number(self, name, value, above=above, at_least=at_least, at_most=at_most)
+        return check_number(
+            self, name, value, above=above, at_least=at_least, at_most=at_most, below=below
+        )
 
     def integer(
         self,
@@ -240,6 +252,7 @@ def check_number(
     above: float | None = None,
     at_least: float | None = None,
     at_most: float | None = None,
+    below: float | None = None,
 ) -> float:
     """Check that ``value`` is a finite number within the given bounds; return it as float."""
     if not _is_number(value):
@@ -258,6 +271,8 @@ def check_number(
         raise table.error(name, f"must be >= {at_least:g}", value)
     if at_most is not None and number > at_most:
         raise table.error(name, f"must be <= {at_most:g}", value)
+    if below is not None and not number < below:
+        raise table.error(name, f"must be < {below:g}", value)
     return number
 
 

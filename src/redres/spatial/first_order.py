@@ -18,7 +18,9 @@ With tip rotation R, position p, target :math:`(p_d, R_d)` and world Jacobian co
 with :math:`e_R = \theta \hat u` the rotation vector of :math:`R_d R^\top` (P = I), or, with a
 free tool axis, :math:`e_R = \theta\,\widehat{z \times z_d}` with
 :math:`\theta = \angle(z, z_d)` and :math:`P = I - z z^\top` (no motion about the tool axis
-counts). These are the numbers of :meth:`SpatialProblem.task_residual` and
+counts). With a welder's angles the rotation rows are those of
+:meth:`~redres.spatial.weld_angles.WeldTolerance.residual_jacobian`, which need the pose.
+These are the numbers of :meth:`SpatialProblem.task_residual` and
 :meth:`SpatialProblem.task_jacobian`, to rounding.
 """
 
@@ -59,12 +61,20 @@ def _rotation_error(rot: FloatArray, desired: FloatArray) -> FloatArray:
     return np.array([sx * scale, sy * scale, sz * scale])
 
 
-def tip_jacobian(problem: SpatialProblem, q: FloatArray) -> FloatArray:
+def tip_jacobian(
+    problem: SpatialProblem, q: FloatArray, target: FloatArray | None = None
+) -> FloatArray:
     """The Jacobian ``(6, n)`` paired with :func:`residual` (module docstring)."""
     chain = problem.spatial_chain
     rot, pos, world = chain.state(q)
     angular = world[3:]
     linear = world[:3] - skew(pos[-1]) @ angular  # v_j + ω_j × p = v_j - [p]× ω_j
+    if problem.weld is not None:
+        if target is None:
+            raise ValueError("a welder's angles: the task Jacobian needs the pose (target)")
+        desired = problem.target_rotation(target)
+        _, rows = problem.weld.residual_jacobian(rot[-1], desired, target, angular)
+        return np.concatenate([linear, rows], axis=0)
     if problem.free_axis:
         z = rot[-1][:, 2]
         angular = angular - np.outer(z, z @ angular)
@@ -76,7 +86,9 @@ def residual(problem: SpatialProblem, q: FloatArray, target: FloatArray) -> Floa
     rot_all, pos, _ = problem.spatial_chain.state(q)
     rot = rot_all[-1]
     desired = problem.target_rotation(target)
-    if problem.free_axis:
+    if problem.weld is not None:
+        e_rot = problem.weld.residual_jacobian(rot, desired, target, np.zeros((3, 0)))[0]
+    elif problem.free_axis:
         z, zd = rot[:, 2].tolist(), desired[:, 2].tolist()
         ax = z[1] * zd[2] - z[2] * zd[1]
         ay = z[2] * zd[0] - z[0] * zd[2]
@@ -96,4 +108,4 @@ def first_order(
     """Residual, its Jacobian, clearances ``(c,)`` [m] and their Jacobian ``(c, n)``, one pass."""
     q = np.asarray(q, dtype=float)
     clearance, jac_c = problem.clearance_jacobian(q)
-    return residual(problem, q, target), tip_jacobian(problem, q), clearance, jac_c
+    return residual(problem, q, target), tip_jacobian(problem, q, target), clearance, jac_c

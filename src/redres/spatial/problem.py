@@ -11,7 +11,10 @@ At pose i, with target position :math:`p_d` and rotation :math:`R_d`, from :math
     q_{lo} \le q \le q_{hi},\; |q - q_{i-1}| \le \Delta\theta,
 
 with :math:`\theta = \angle(R^T R_d)` the rotation angle between tool and target, or, with a
-free tool axis, :math:`\theta = \angle(R e_z, R_d e_z)`; :math:`d_{co}` is the signed distance
+free tool axis, :math:`\theta = \angle(R e_z, R_d e_z)`. With a welder's angles
+(``weld``, :mod:`redres.spatial.weld_angles`) the row :math:`\theta \le \varepsilon_\theta` is
+replaced by :math:`|\alpha| \le \alpha_{max}`, :math:`|\beta| \le \beta_{max}` (and the twist
+:math:`|\gamma| \le \gamma_{max}` without a free axis); :math:`d_{co}` is the signed distance
 of the robot capsule c from obstacle o (:mod:`redres.spatial.distances`). As for planar arms
 the constraints are :math:`c(q) \le 0` in their natural units: ``[pos - eps_p, theta - eps_theta,
 d0 - d_co...]``.
@@ -45,6 +48,7 @@ from redres.spatial.rotations import (
 from redres.spatial.scenario import SpatialScenario
 from redres.spatial.tool import with_tool
 from redres.spatial.urdf import load_chain
+from redres.spatial.weld_angles import WeldTolerance, path_frames
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +66,7 @@ class SpatialProblem(Problem):
         position_tolerance: :math:`\\varepsilon_p` [m].
         orientation_tolerance: :math:`\\varepsilon_\\theta` [rad].
         free_axis: rotation about the tool z-axis is free.
+        weld: the travel and work angle tolerances that replace the cone (None: the cone).
         capsule_links: frame of each robot capsule ``(k,)``.
         capsule_starts, capsule_ends: capsule ends in their frames ``(k, 3)`` [m].
         capsule_radii: ``(k,)`` [m].
@@ -97,6 +102,7 @@ class SpatialProblem(Problem):
     capsule_names: tuple[str, ...] = ()
     capsule_shifts: tuple[float, ...] = ()
     max_step: FloatArray | None = None
+    weld: WeldTolerance | None = None
 
     def __post_init__(self) -> None:
         rotations = quaternion_to_matrix(np.asarray(self.targets)[:, 3:])
@@ -179,6 +185,10 @@ class SpatialProblem(Problem):
     # -- errors -----------------------------------------------------------------------------
     def task_errors(self, q: FloatArray, target: FloatArray) -> FloatArray:
         """Position distance [m] and orientation angle [rad] ``(..., 2)`` (module docstring)."""
+        return self._errors(q, target)[0]
+
+    def _errors(self, q: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """:meth:`task_errors` and the welder's angles ``|α|, |β| (, |γ|)`` (None without)."""
         rot, pos = self.spatial_chain.tip_transform(q)
         target = np.asarray(target, dtype=float)
         position = np.linalg.norm(pos - target[..., :3], axis=-1)
@@ -187,7 +197,21 @@ class SpatialProblem(Problem):
             angle = axis_angle_between(rot[..., :, 2], desired[..., :, 2])
         else:
             angle = rotation_angle(rot, desired)
-        return np.stack([position, angle], axis=-1)
+        weld = None if self.weld is None else self.weld.errors(rot, desired, target)
+        return np.stack([position, angle], axis=-1), weld
+
+    def weld_errors(self, q: FloatArray, target: FloatArray) -> FloatArray:
+        """The welder's angles ``|α|, |β|`` (and ``|γ|`` without a free axis) ``(..., k)``
+        [rad] (:mod:`redres.spatial.weld_angles`); only for a problem with ``weld``."""
+        weld = self._errors(q, target)[1]
+        assert weld is not None, "a problem without travel and work angles"
+        return weld
+
+    @property
+    def orientation_radius(self) -> float:
+        """The largest orientation angle [rad] of :meth:`task_errors` a configuration meeting
+        its pose can have: the tolerance, or with a welder's angles their box's outer angle."""
+        return self.orientation_tolerance if self.weld is None else self.weld.outer_angle
 
     def pose_errors(self, q: FloatArray, target: FloatArray) -> FloatArray:
         """Same as :meth:`task_errors` (the planar per-axis form has no spatial meaning)."""
@@ -228,15 +252,21 @@ class SpatialProblem(Problem):
         return values.reshape(values.shape[:-2] + (-1,))
 
     def constraints(self, q: FloatArray, target: FloatArray) -> FloatArray:
-        """Constraints ``c(q) <= 0`` ``(..., 2 + k*o)``: task errors minus tolerances, d0 - d."""
+        """Constraints ``c(q) <= 0`` ``(..., 2 + k*o)``: task errors minus tolerances, d0 - d;
+        with a welder's angles ``(..., 1 + w + k*o)``: position, then each angle
+        (:meth:`weld_errors`) minus its limit, then d0 - d."""
         return self.check(q, target)[2]
 
     def check(self, q: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`task_errors`, :meth:`clearances` and :meth:`constraints` at once."""
-        task = self.task_errors(q, target)
+        task, weld = self._errors(q, target)
         clearances = self.clearances(q)
-        tol = np.array(self.task_tolerances)
-        constraints = np.concatenate([task - tol, self.clearance_floors - clearances], axis=-1)
+        if weld is None or self.weld is None:
+            pose_rows = task - np.array(self.task_tolerances)
+        else:
+            position = task[..., :1] - self.position_tolerance
+            pose_rows = np.concatenate([position, weld - self.weld.limits], axis=-1)
+        constraints = np.concatenate([pose_rows, self.clearance_floors - clearances], axis=-1)
         return task, clearances, constraints
 
     # -- first-order model for Jacobian methods ---------------------------------------------
@@ -245,16 +275,19 @@ class SpatialProblem(Problem):
 
         :math:`e_R` is the rotation vector taking the tool to the target orientation
         (:func:`~redres.spatial.rotations.rotation_error_vector`); with a free axis it is
-        :math:`\theta\,\widehat{z \times z_d}`, which has no component along the tool axis.
+        :math:`\theta\,\widehat{z \times z_d}`, which has no component along the tool axis;
+        with a welder's angles it is :math:`-(\alpha, \beta, \gamma)` (γ = 0 with a free axis),
+        which :attr:`tolerance` bounds exactly.
         To first order :math:`\dot r = -J_{task}\dot q` is reversed: moving by
         :math:`J^+ r` reduces r. Computed by :func:`redres.spatial.first_order.residual`.
         """
         return first_order.residual(self, q, target)
 
-    def task_jacobian(self, q: FloatArray) -> FloatArray:
+    def task_jacobian(self, q: FloatArray, target: FloatArray | None = None) -> FloatArray:
         """Jacobian ``(6, n)`` paired with :meth:`task_residual`: the geometric one, with the
-        angular rows projected off the tool axis when that axis is free."""
-        return first_order.tip_jacobian(self, q)
+        angular rows projected off the tool axis when that axis is free; with a welder's angles
+        the rows of the angles (which need the pose ``target``)."""
+        return first_order.tip_jacobian(self, q, target)
 
     def first_order(
         self, q: FloatArray, target: FloatArray
@@ -354,11 +387,17 @@ def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
     eps_p = scenario.tolerance.position
     eps_r = scenario.tolerance.orientation
     step_bounds = scenario.solver.step_bounds
+    targets = np.asarray(scenario.targets, dtype=float)
+    weld = weld_tolerance(scenario, targets)
+    tolerance = np.array([eps_p] * 3 + [eps_r] * 3) / np.sqrt(3.0)
+    if weld is not None:  # the angles' own box; a free twist's row is 0 (any bound holds)
+        twist = np.pi if weld.twist is None else weld.twist
+        tolerance[3:] = [weld.travel, weld.work, twist]
     return SpatialProblem(
         robot=chain,
-        targets=np.asarray(scenario.targets, dtype=float),
+        targets=targets,
         initial_joints=scenario.initial_joints(),
-        tolerance=np.array([eps_p] * 3 + [eps_r] * 3) / np.sqrt(3.0),
+        tolerance=tolerance,
         min_distance=clearance.min_distance,
         norm=scenario.solver.norm,
         step_bounds=None if step_bounds is None else np.array(step_bounds),
@@ -376,4 +415,16 @@ def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
         capsule_names=tuple(names),
         capsule_shifts=tuple(shifts),
         max_step=scenario.solver.max_step_array(),
+        weld=weld,
+    )
+
+
+def weld_tolerance(scenario: SpatialScenario, targets: FloatArray) -> WeldTolerance | None:
+    """The welder's angles of a scenario with their path frames (None: the cone)."""
+    spec = scenario.tolerance
+    if spec.travel_angle is None or spec.work_angle is None:
+        return None
+    travel, binormal = path_frames(targets[:, :3], quaternion_to_matrix(targets[:, 3:])[:, :, 2])
+    return WeldTolerance(
+        spec.travel_angle, spec.work_angle, spec.twist_angle, travel, binormal, targets
     )

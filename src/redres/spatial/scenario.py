@@ -61,13 +61,27 @@ class UrdfRobotSpec:
 
 @dataclass(frozen=True)
 class SpatialToleranceSpec(ToleranceSpec):
-    """Pose tolerance: position distance ‖p - p_d‖ [m] and orientation angle [rad].
+    r"""Pose tolerance: position distance ‖p - p_d‖ [m] and orientation angle [rad].
 
     With ``free_axis`` the rotation about the tool z-axis is free and the orientation error is
     the angle between the actual and the desired tool z-axes.
+
+    With ``travel_angle`` and ``work_angle`` (both or neither) the cone is replaced by the
+    welder's two angles (:mod:`redres.spatial.weld_angles`): :math:`|\alpha| \le` travel,
+    :math:`|\beta| \le` work, and, without ``free_axis``, the twist about the torch axis
+    :math:`|\gamma| \le` ``twist_angle`` (``orientation_deg`` in the file). ``orientation`` is
+    then the largest cone (or rotation ball) inside that tolerance, for what bounds one angle.
     """
 
     free_axis: bool = False
+    travel_angle: float | None = None  # [rad]
+    work_angle: float | None = None  # [rad]
+    twist_angle: float | None = None  # [rad], with weld angles and no free axis
+
+    @property
+    def weld_angles(self) -> bool:
+        """Whether the travel and work angles replace the cone."""
+        return self.travel_angle is not None
 
 
 @dataclass(frozen=True)

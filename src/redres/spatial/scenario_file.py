@@ -24,6 +24,7 @@ from redres.spatial.paths import (
     direction_orientation,
     line_path_3d,
 )
+from redres.spatial.rotations import quaternion_to_matrix
 from redres.spatial.scenario import (
     CapsuleSpec,
     SpatialClearanceSpec,
@@ -34,6 +35,7 @@ from redres.spatial.scenario import (
 from redres.spatial.shapes import parse_obstacle
 from redres.spatial.tool_bodies import attach_tool_bodies
 from redres.spatial.urdf import UrdfError, load_chain
+from redres.spatial.weld_angles import NoPathFrame, path_frames
 
 POSE_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
 APPROACH_KEYS = ("approach", "retract")
@@ -52,7 +54,7 @@ def parse_spatial_scenario(root: Table, text: str, base_dir: Path | None) -> Spa
     seam = None
     if approach > 0 or retract > 0:  # solved and verified like the seam's own poses
         targets, seam = approach_and_retract(targets, approach, retract)
-    tolerance = _tolerance(root.table("tolerance"))
+    tolerance = _tolerance(root.table("tolerance"), targets)
     obstacles = _obstacles(root, folder)
     clearance_table = root.table("clearance") if root.has("clearance") else None
     clearance = _clearance(clearance_table, robot, obstacles)
@@ -294,16 +296,55 @@ def _path(table: Table, folder: Path) -> np.ndarray:
     return poses
 
 
-def _tolerance(table: Table) -> SpatialToleranceSpec:
-    table.reject_unknown(("position", "orientation_deg", "free_axis"))
+def _tolerance(table: Table, targets: np.ndarray) -> SpatialToleranceSpec:
+    table.reject_unknown(TOLERANCE_KEYS)
     free_axis = table.raw("free_axis", False)
     if not isinstance(free_axis, bool):
         raise table.error("free_axis", "must be true or false", free_axis)
+    position = table.number("position", above=0.0)
+    if not table.all_or_none(WELD_KEYS):
+        return SpatialToleranceSpec(
+            position=position,
+            orientation=math.radians(table.number("orientation_deg", above=0.0, at_most=180.0)),
+            free_axis=free_axis,
+        )
+    # measured from the desired axis: up to a right angle
+    travel, work = (math.radians(table.number(k, above=0.0, below=90.0)) for k in WELD_KEYS)
+    twist = None
+    if free_axis and table.has("orientation_deg"):
+        raise table.error(
+            "orientation_deg",
+            "not with travel_angle_deg and work_angle_deg and free_axis = true (they replace "
+            "the cone; the rotation about the torch axis is free)",
+            table.raw("orientation_deg"),
+        )
+    if not free_axis:
+        if not table.has("orientation_deg"):
+            raise table.error(
+                "orientation_deg",
+                "missing: with travel_angle_deg and work_angle_deg and free_axis = false it "
+                "bounds the rotation about the torch axis",
+            )
+        twist = math.radians(table.number("orientation_deg", above=0.0, at_most=180.0))
+    try:  # the path frame of every pose exists (checked here, at load)
+        rotations = quaternion_to_matrix(targets[:, 3:])
+        path_frames(targets[:, :3], rotations[:, :, 2])
+    except NoPathFrame as error:
+        raise table.error(WELD_KEYS[0], f"the path has no travel direction: {error}") from None
     return SpatialToleranceSpec(
-        position=table.number("position", above=0.0),
-        orientation=math.radians(table.number("orientation_deg", above=0.0, at_most=180.0)),
+        position=position,
+        orientation=min(travel, work, math.inf if twist is None else twist),
         free_axis=free_axis,
+        travel_angle=travel,
+        work_angle=work,
+        twist_angle=twist,
     )
+
+
+WELD_KEYS = ("travel_angle_deg", "work_angle_deg")
+"""The welder's two angles, given together (:mod:`redres.spatial.weld_angles`)."""
+TOLERANCE_KEYS = ("position", "orientation_deg", "free_axis", *WELD_KEYS)
+"""``[tolerance]`` keys of a URDF scenario."""
 
 
 def _obstacles(root: Table, folder: Path) -> tuple[Obstacle, ...]:

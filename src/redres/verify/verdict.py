@@ -30,6 +30,9 @@ class Verification:
         max_step_ratio: largest |Δq_j| / Δθ_j over steps and joints (≤ 1 inside the box).
         failures: one line per violated check.
         per_pose_clearance_m: smallest clearance at each pose.
+        max_travel_angle_rad, max_work_angle_rad: largest |travel| and |work| angle of the
+            torch [rad], where the scenario's tolerance is a welder's angles (None otherwise).
+        max_twist_angle_rad: largest |twist| about the torch axis [rad] where it is bounded.
     """
 
     ok: bool
@@ -40,6 +43,9 @@ class Verification:
     max_step_ratio: float
     failures: tuple[str, ...] = ()
     per_pose_clearance_m: tuple[float, ...] = field(default=(), repr=False)
+    max_travel_angle_rad: float | None = None
+    max_work_angle_rad: float | None = None
+    max_twist_angle_rad: float | None = None
 
 
 def check_step_box(
@@ -181,6 +187,26 @@ class PoseFigures:
     min_clearance_m: float = math.inf
     per_pose_clearance_m: list[float] = field(default_factory=list)
     poses_done: int = 0
+    weld_angles_rad: list[float | None] | None = None  # largest |travel|, |work|, |twist|
+
+    def add_weld_angles(
+        self, pose: int, angles_rad: tuple[float, ...], limits_rad: tuple[float | None, ...]
+    ) -> None:
+        """Record a pose's travel, work and twist angles [rad], and a failure for each outside
+        its limit (a limit None: the angle is neither checked nor reported, a free torch axis)."""
+        if self.weld_angles_rad is None:
+            self.weld_angles_rad = [None if limit is None else 0.0 for limit in limits_rad]
+        names = ("travel", "work", "twist")
+        for k, (angle, limit) in enumerate(zip(angles_rad, limits_rad, strict=True)):
+            largest = self.weld_angles_rad[k]
+            if limit is None or largest is None:
+                continue
+            self.weld_angles_rad[k] = max(largest, abs(angle))
+            if abs(angle) > limit + SLACK:
+                self.failures.append(
+                    f"pose {pose}: {names[k]} angle {math.degrees(angle):.3g} deg outside "
+                    f"±{math.degrees(limit):g} deg"
+                )
 
     def add_errors(
         self, pose: int, position_m: float, orientation_rad: float, tolerance: Tolerance
@@ -221,6 +247,7 @@ class PoseFigures:
         failures = (leading or []) + self.failures + check_step_sizes(traj, joint_limits)
         failures += check_step_limit(traj, max_step, joint_limits)
         failures += box_failures if check_box else []
+        weld = self.weld_angles_rad or [None, None, None]
         return Verification(
             ok=not failures,
             poses_checked=traj.shape[0] - 1,
@@ -230,4 +257,7 @@ class PoseFigures:
             max_step_ratio=ratio,
             failures=tuple(failures),
             per_pose_clearance_m=tuple(self.per_pose_clearance_m),
+            max_travel_angle_rad=weld[0],
+            max_work_angle_rad=weld[1],
+            max_twist_angle_rad=weld[2],
         )

@@ -126,12 +126,12 @@ class ExtendedJacobianStepSolver:
 
     def extra_rows(self, step: StepProblem, q: FloatArray, basis: FloatArray) -> FloatArray:
         """:math:`Z^\\top\\nabla H` at q with Z aligned to ``basis`` ``(n - m,)``."""
-        jac = task_jacobian(step.problem, q)
+        jac = task_jacobian(step.problem, q, step.target)
         return null_basis(jac, basis).T @ self.criterion_gradient(step, q)
 
     def residual(self, step: StepProblem, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Task error ``(m,)`` and the null-space basis Z(q) ``(n, n - m)`` at q."""
-        basis = null_basis(task_jacobian(step.problem, q))
+        basis = null_basis(task_jacobian(step.problem, q, step.target))
         return task_error(step.problem, q, step.target), basis
 
     def extended_jacobian(self, step: StepProblem, q: FloatArray, basis: FloatArray) -> FloatArray:
@@ -142,7 +142,7 @@ class ExtendedJacobianStepSolver:
             / (2.0 * h)
             for e in np.eye(q.size)
         ]
-        return np.vstack([task_jacobian(step.problem, q), np.column_stack(columns)])
+        return np.vstack([task_jacobian(step.problem, q, step.target), np.column_stack(columns)])
 
     def newton_step(self, jac_e: FloatArray, rhs: FloatArray) -> tuple[FloatArray, bool]:
         """Solve :math:`J_e \\Delta q = F`; damped least squares near a singularity.

@@ -118,7 +118,7 @@ class GradientProjectionStepSolver:
         influence = influence_of(problem, self.options.influence_distance)
         _, grad = repulsive_potential(clearance, jac_c, influence)
         if inverse is None:
-            return -gain * null_space_projector(task_jacobian(problem, q)) @ grad
+            return -gain * null_space_projector(task_jacobian(problem, q, step.target)) @ grad
         jac, pinv = inverse
         return -gain * (np.eye(jac.shape[1]) - pinv @ jac) @ grad
 
@@ -131,14 +131,14 @@ class GradientProjectionStepSolver:
                 return q, iteration, True
             if iteration == self.options.max_iterations or not np.all(np.isfinite(q)):
                 break
-            q = q + pseudo_inverse(task_jacobian(step.problem, q)) @ error
+            q = q + pseudo_inverse(task_jacobian(step.problem, q, step.target)) @ error
         return q, self.options.max_iterations, False
 
     def solve_step(self, step: StepProblem) -> StepOutcome:
         problem, opts = step.problem, self.options
         q = np.asarray(step.q_prev, dtype=float)
         error = task_error(problem, q, step.target)
-        jac = task_jacobian(problem, q)
+        jac = task_jacobian(problem, q, step.target)
         pinv = pseudo_inverse(jac)
         q = q + pinv @ error + self.null_space_step(step, q, opts.gain, (jac, pinv))
         q, iterations, converged = self.correct(step, q)

@@ -32,10 +32,11 @@ def task_error(problem: Problem, q: FloatArray, target: FloatArray) -> FloatArra
     return problem.task_residual(q, target)
 
 
-def task_jacobian(problem: Problem, q: FloatArray) -> FloatArray:
-    """Jacobian ``(m, n)`` paired with :func:`task_error`
+def task_jacobian(problem: Problem, q: FloatArray, target: FloatArray | None = None) -> FloatArray:
+    """Jacobian ``(m, n)`` paired with :func:`task_error` at pose ``target`` (needed where the
+    residual is measured in the pose's frame: a welder's angles)
     (:meth:`~redres.core.problem.Problem.task_jacobian`)."""
-    return problem.task_jacobian(q)
+    return problem.task_jacobian(q, target)
 
 
 def clearance_jacobian(problem: Problem, q: FloatArray) -> tuple[FloatArray, FloatArray]:

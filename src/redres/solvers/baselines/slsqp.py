@@ -194,7 +194,8 @@ class SlsqpStepSolver:
     def lifted_start(step: StepProblem) -> FloatArray:
         """The Gauss-Newton point :math:`q_{i-1} + J^+ e`, clipped, in the variables of the norm."""
         error = task_error(step.problem, step.q_prev, step.target)
-        q = step.q_prev + np.linalg.pinv(task_jacobian(step.problem, step.q_prev)) @ error
+        jac = task_jacobian(step.problem, step.q_prev, step.target)
+        q = step.q_prev + np.linalg.pinv(jac) @ error
         dq = np.clip(q, step.lower, step.upper) - step.q_prev
         if step.problem.norm == 1:
             return np.concatenate([np.maximum(dq, 0.0), np.maximum(-dq, 0.0)])

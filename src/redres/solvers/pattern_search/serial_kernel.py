@@ -319,6 +319,8 @@ def _pack(step: Any) -> tuple[FloatArray, np.ndarray] | None:
     from redres.spatial.obstacles import CapsuleObstacle, SphereObstacle
 
     problem = step.problem
+    if getattr(problem, "weld", None) is not None:  # the kernel knows the cone, not the angles
+        return None
     chain = problem.spatial_chain
     obstacles = []
     for obstacle in problem.obstacles:

@@ -10,9 +10,12 @@ orientation error, also with a free tool axis) and :math:`\dot r = -J\dot q`, th
 :math:`\|r_p - J_p\delta\| \le \varepsilon_p`, :math:`\|r_R - J_R\delta\| \le \varepsilon_\theta`
 are replaced by the polytopes :math:`u_k^\top(r - J\delta) \le \rho\,\varepsilon` over
 :data:`DIRECTIONS` (a Fibonacci sphere), with :math:`\rho = \cos\theta_c` for their covering
-angle :math:`\theta_c`, which lie inside the balls. Every right-hand side is at least 0, so
-:math:`\delta = 0` is always a solution of the model (a pose already past a facet may not go
-further past it). The true constraints decide in the end (:meth:`feasible`).
+angle :math:`\theta_c`, which lie inside the balls. With a welder's angles
+(:mod:`redres.spatial.weld_angles`) the rotation part of r is :math:`-(\alpha, \beta, \gamma)`
+and its tolerance a box: :math:`|r_k - J_k\delta| \le` the angle's limit, row by row. Every
+right-hand side is at least 0, so :math:`\delta = 0` is always a solution of the model (a pose
+already past a facet may not go further past it). The true constraints decide in the end
+(:meth:`feasible`).
 """
 
 from __future__ import annotations
@@ -62,7 +65,7 @@ class PlanarPoseModel:
         problem = self.problem
         target = problem.targets[index]
         e = task_error(problem, q, target)
-        jac = task_jacobian(problem, q)
+        jac = task_jacobian(problem, q, target)
         tol = np.asarray(problem.tolerance, dtype=float)
         a = [-jac, jac]
         b = [np.maximum(tol - e, 0.0), np.maximum(tol + e, 0.0)]
@@ -74,9 +77,8 @@ class PlanarPoseModel:
 
     def residual(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Task residual and its Jacobian (r(q + δ) ≈ r - Jδ)."""
-        return task_error(self.problem, q, self.problem.targets[index]), task_jacobian(
-            self.problem, q
-        )
+        target = self.problem.targets[index]
+        return task_error(self.problem, q, target), task_jacobian(self.problem, q, target)
 
     def correct(self, index: int, q: FloatArray, delta: FloatArray) -> FloatArray:
         r"""Second-order correction of the move: from :math:`q' = q + \delta`, the least-norm
@@ -100,22 +102,28 @@ class SpatialPoseModel(PlanarPoseModel):
 
     def residual(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         problem = self.problem
-        return (
-            problem.task_residual(q, problem.targets[index]),
-            problem.task_jacobian(q),
-        )
+        target = problem.targets[index]
+        return problem.task_residual(q, target), problem.task_jacobian(q, target)
 
     def rows(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         problem = self.problem
         target = problem.targets[index]
         r = problem.task_residual(q, target)
-        jac = problem.task_jacobian(q)
+        jac = problem.task_jacobian(q, target)
         eps_p, eps_r = problem.task_tolerances
-        a = [-DIRECTIONS @ jac[:3], -DIRECTIONS @ jac[3:]]
-        b = [
-            np.maximum(RHO * eps_p - DIRECTIONS @ r[:3], 0.0),
-            np.maximum(RHO * eps_r - DIRECTIONS @ r[3:], 0.0),
-        ]
+        a = [-DIRECTIONS @ jac[:3]]
+        b = [np.maximum(RHO * eps_p - DIRECTIONS @ r[:3], 0.0)]
+        weld = getattr(problem, "weld", None)
+        if weld is None:
+            a.append(-DIRECTIONS @ jac[3:])
+            b.append(np.maximum(RHO * eps_r - DIRECTIONS @ r[3:], 0.0))
+        else:  # the welder's angles are a box: |r_k - J_k δ| <= limit_k, k = travel, work (, twist)
+            k = weld.limits.size
+            a += [-jac[3 : 3 + k], jac[3 : 3 + k]]
+            b += [
+                np.maximum(weld.limits - r[3 : 3 + k], 0.0),
+                np.maximum(weld.limits + r[3 : 3 + k], 0.0),
+            ]
         values, grad = problem.clearance_jacobian(q)
         if values.size:
             a.append(-grad)
