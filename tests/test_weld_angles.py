@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from redres.bounds.displacement import displacement_bound
 from redres.errors import ScenarioError
+from redres.methods.sequential import why_unmet
 from redres.results.summary import summary_dict
 from redres.runner import run_scenario
 from redres.scenario.file import builtin_text, parse_scenario
@@ -204,11 +206,16 @@ def test_a_travel_tilt_of_5_deg_is_accepted_a_work_tilt_rejected() -> None:
         assert check.ok == accepted, check.failures[:3]
         tilt = check.max_travel_angle_rad if axis == "b" else check.max_work_angle_rad
         assert tilt is not None and 4.4 < math.degrees(tilt) < 5.6
-        if not accepted:
-            assert "work angle" in check.failures[0] and "outside ±3 deg" in check.failures[0]
         problem = build_spatial_problem(scenario)
         worst = problem.constraints(rows[1:], problem.targets)[:, 1:3].max()
         assert (worst <= 0.0) == accepted
+        if not accepted:
+            assert "work angle" in check.failures[0] and "outside ±3 deg" in check.failures[0]
+            step = problem.step(1, rows[0])
+            errors, clearance, met = step.check(rows[1])
+            reason = why_unmet(step, rows[1], errors, float(np.min(clearance)))
+            assert not met and "best work angle" in reason and "tolerance 3 deg" in reason
+            assert "travel" not in reason and "orientation" not in reason, reason
 
 
 @pytest.mark.parametrize("method", ["slsqp", "dynamic_programming"])
@@ -234,11 +241,32 @@ def test_the_box_is_honoured_and_never_costs_more_than_a_3_deg_cone(method: str)
 
 
 def test_pattern_search_and_the_jacobian_methods_keep_the_angles() -> None:
-    """Every other per-pose method on the box: what it reports met, the verifier accepts."""
-    problem: SpatialProblem = build_spatial_problem(seam((CONE, BOX)))
+    """Every other per-pose method on the box (15 poses of the line): the verifier keeps the
+    angles of every pose it solved."""
+    end = "end = [0.45, 0.25, 0.15, 0.0, 1.0, 0.0, 0.0]"
+    first_sixth = "end = [0.45, -0.16666666666666666, 0.15, 0.0, 1.0, 0.0, 0.0]"
+    short = (CONE, BOX), (end, first_sixth), ("steps = 90", "steps = 15")  # same spacing
+    problem: SpatialProblem = build_spatial_problem(seam(*short))
     assert problem.weld is not None
     for method in ("pattern_search", "gradient_projection", "extended_jacobian"):
-        run = run_scenario(seam((CONE, BOX)), method)
-        assert run.result.success == run.verification.ok, (method, run.verification.failures)
+        run = run_scenario(seam(*short), method)
+        assert run.verification.ok, (method, run.verification.failures)
+        assert run.result.success, (method, run.result.message)
         travel = run.verification.max_travel_angle_rad
+        work = run.verification.max_work_angle_rad
         assert travel is not None and travel <= math.radians(10.0) + 1e-9
+        assert work is not None and work <= math.radians(3.0) + 1e-9
+
+
+def test_the_lower_bound_relaxes_to_the_box_corner() -> None:
+    """The displacement bound with the box equals the one of the cone through its corner
+    (a bound must relax: the box's inner 3° cone would overstate it)."""
+    box = build_spatial_problem(seam((CONE, BOX)))
+    corner = math.atan(math.hypot(math.tan(math.radians(10.0)), math.tan(math.radians(3.0))))
+    assert box.orientation_radius == pytest.approx(corner, abs=1e-15)
+    through_corner = build_spatial_problem(
+        seam((CONE, f"orientation_deg = {math.degrees(corner)!r}"))
+    )
+    assert displacement_bound(box) == pytest.approx(displacement_bound(through_corner), abs=1e-12)
+    inner = build_spatial_problem(seam((CONE, "orientation_deg = 3.0")))
+    assert displacement_bound(box) <= displacement_bound(inner)

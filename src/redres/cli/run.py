@@ -93,6 +93,14 @@ def print_run(run: Run, out_dir: Path) -> None:
         "  verified         " + verdict,
         f"  written to       {out_dir}",
     ]
+    if "max_travel_angle_deg" in s:  # a welder's angles: the verifier's largest ones
+        twist = s.get("max_twist_angle_deg")
+        lines.insert(
+            5,
+            f"  torch angles     travel {s['max_travel_angle_deg']:.4f} deg, work "
+            f"{s['max_work_angle_deg']:.4f} deg"
+            + ("" if twist is None else f", twist {twist:.4f} deg"),
+        )
     if "duration_s" in s:  # a [timing] table: the timed trajectory, or why there is none
         timed = s["duration_s"]
         lines.insert(

@@ -242,7 +242,17 @@ def why_unmet(
         reasons.append(
             f"best position error {errors[0]:.4g} m > tolerance {position_tolerance:g} m"
         )
-    if errors[1] > orientation_tolerance:
+    weld = getattr(problem, "weld", None)
+    if weld is not None:  # a welder's angles replace the cone: name the angle that misses
+        angles = problem.weld_errors(q, step.target)  # type: ignore[attr-defined]
+        names = ("travel", "work", "twist")[: angles.size]
+        for name, angle, limit in zip(names, angles, weld.limits, strict=True):
+            if angle > limit:
+                reasons.append(
+                    f"best {name} angle {np.degrees(angle):.4g} deg > tolerance "
+                    f"{np.degrees(limit):g} deg"
+                )
+    elif errors[1] > orientation_tolerance:
         reasons.append(
             f"best orientation error {np.degrees(errors[1]):.4g} deg > tolerance "
             f"{np.degrees(orientation_tolerance):g} deg"
