@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -10,10 +11,12 @@ import pytest
 
 from redres.bounds.displacement import displacement_bound
 from redres.errors import ScenarioError
+from redres.methods.registry import resolve
 from redres.methods.sequential import why_unmet
 from redres.results.summary import summary_dict
 from redres.runner import run_scenario
 from redres.scenario.file import builtin_text, parse_scenario
+from redres.solvers.pattern_search import kernel, serial_kernel
 from redres.spatial.problem import SpatialProblem, build_spatial_problem
 from redres.spatial.rotations import axis_angle_matrix, matrix_to_quaternion, quaternion_to_matrix
 from redres.spatial.scenario import SpatialScenario
@@ -270,3 +273,32 @@ def test_the_lower_bound_relaxes_to_the_box_corner() -> None:
     assert displacement_bound(box) == pytest.approx(displacement_bound(through_corner), abs=1e-12)
     inner = build_spatial_problem(seam((CONE, "orientation_deg = 3.0")))
     assert displacement_bound(box) <= displacement_bound(inner)
+
+
+@pytest.mark.parametrize("free_axis", [True, False])
+def test_the_compiled_serial_kernel_states_the_angles(
+    free_axis: bool, rng: np.random.Generator
+) -> None:
+    problem = build_spatial_problem(circle(free_axis))
+    step = problem.step(7, problem.initial_joints, use_box=False)
+    packed = serial_kernel.pack_serial(step)
+    assert packed is not None
+    data_f, data_i = packed
+    c = kernel.constraint_buffer(data_i)
+    m = kernel.constraint_count(data_i)
+    assert m == (3 if free_axis else 4) + problem.capsule_radii.size  # type: ignore[union-attr]
+    limits = problem.spatial_chain.limits
+    for q in rng.uniform(np.maximum(limits[:, 0], -4.0), np.minimum(limits[:, 1], 4.0), (30, 6)):
+        kernel.evaluate(q, data_f, data_i, c)
+        expected = problem.constraints(q[None], step.target)[0]
+        np.testing.assert_allclose(c[:m], expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.skipif(not serial_kernel.compiled(), reason="the kernel runs compiled only")
+def test_compiled_and_numpy_pattern_search_agree_with_the_angles() -> None:
+    problem = build_spatial_problem(circle())
+    problem = dataclasses.replace(problem, targets=problem.targets[:3])
+    fast = resolve(problem, "pattern_search")
+    slow = resolve(problem, "pattern_search", {"backend": "numpy"})
+    assert fast.success and slow.success
+    assert fast.total_displacement_l1 == pytest.approx(slow.total_displacement_l1, abs=1e-9)

@@ -25,6 +25,10 @@ from typing import Any
 import numpy as np
 
 from redres.core.robot import FloatArray
+
+# numba's disk cache keys this file's functions on this file alone, and the serial ones below
+# are compiled into them: a change of their rows (serial_constraint_total: 1 + w task rows with
+# a welder's angles) must come with a change here, or a stale cache keeps the old count.
 from redres.solvers.pattern_search.serial_kernel import (
     KIND_SERIAL,
     evaluate_serial,

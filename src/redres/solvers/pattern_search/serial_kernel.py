@@ -17,13 +17,16 @@ forward kinematics of :class:`~redres.spatial.chain.SerialChain` (Rodrigues spli
 axis, the angle between the tool z-axes; capsule clearances from spheres (point-segment
 distance) and capsules (Ericson's segment-segment closest points, as
 :func:`redres.spatial.distances.segment_segment_distance`). Other obstacle shapes are not
-packed: such problems take the NumPy path.
+packed: such problems take the NumPy path. With a welder's angles
+(:mod:`redres.spatial.weld_angles`) the orientation row is replaced by ``|α| - α_max``,
+``|β| - β_max`` (and ``|γ| - γ_max`` without a free axis), in the pose's seam frame.
 
 ``data_f``: A0 (n + 1)·9, A1 n·9, A2 n·9, offsets (n + 1)·3, axes n·3, target position 3,
 target rotation 9, ε_p, ε_θ, d0, q_prev n, capsule starts k·3, ends k·3, radii k, obstacles
-o·8 (kind, three points' worth: centre or start, end, radius).
-``data_i``: n, k, 0, o, norm code, ``KIND_SERIAL``, free axis, 0, revolute flags n, capsule
-links k.
+o·8 (kind, three points' worth: centre or start, end, radius), then with a welder's angles
+t' 3, b 3 and the limits 3 [rad].
+``data_i``: n, k, 0, o, norm code, ``KIND_SERIAL``, free axis, w (the welder's angle rows: 0
+none, 2 travel and work, 3 and the twist), revolute flags n, capsule links k.
 """
 
 from __future__ import annotations
@@ -87,8 +90,9 @@ def step_cost(x, data_f, prev, n, norm):
 
 @_jit
 def serial_constraint_total(data_i):
-    """Task rows (2) plus one per (capsule, obstacle)."""
-    return 2 + data_i[1] * data_i[3]
+    """Task rows (2, or 1 + w with a welder's angles) plus one per (capsule, obstacle)."""
+    task = 2 if data_i[7] == 0 else 1 + data_i[7]
+    return task + data_i[1] * data_i[3]
 
 
 @_jit
@@ -138,6 +142,28 @@ def _segment_gap(p1, q1, p2, q2):
     gy = p1[1] + s * d1[1] - p2[1] - t * d2[1]
     gz = p1[2] + s * d1[2] - p2[2] - t * d2[2]
     return math.sqrt(gx * gx + gy * gy + gz * gz)
+
+
+@_jit
+def _weld_rows(data_f, w, d, rows, r0, r1, r2, r3, r4, r5, r6, r7, r8, c):
+    """Rows 1..rows of the welder's angles (:mod:`redres.spatial.weld_angles`): tool rotation
+    r (row-major), target rotation at ``data_f[d:]``, t', b and limits at ``data_f[w:]``."""
+    zx, zy, zz = data_f[d + 2], data_f[d + 5], data_f[d + 8]
+    along = r2 * zx + r5 * zy + r8 * zz
+    lean = r2 * data_f[w] + r5 * data_f[w + 1] + r8 * data_f[w + 2]
+    across = r2 * data_f[w + 3] + r5 * data_f[w + 4] + r8 * data_f[w + 5]
+    c[1] = abs(math.atan2(lean, along)) - data_f[w + 6]
+    c[2] = abs(math.atan2(across, along)) - data_f[w + 7]
+    if rows < 3:  # the rotation about the torch axis is free
+        return
+    # twist: M = R_d^T R, atan2(M10 - M01, M00 + M11); x, y of R and x_d, y_d of R_d
+    num = (data_f[d + 1] * r0 + data_f[d + 4] * r3 + data_f[d + 7] * r6) - (
+        data_f[d] * r1 + data_f[d + 3] * r4 + data_f[d + 6] * r7
+    )
+    den = (data_f[d] * r0 + data_f[d + 3] * r3 + data_f[d + 6] * r6) + (
+        data_f[d + 1] * r1 + data_f[d + 4] * r4 + data_f[d + 7] * r7
+    )
+    c[3] = abs(math.atan2(num, den)) - data_f[w + 8]
 
 
 @_jit
@@ -257,9 +283,14 @@ def evaluate_serial(x, data_f, data_i, c):
         sin = 0.5 * math.sqrt(sx * sx + sy * sy + sz * sz)
         cos = 0.5 * (e0 + e4 + e8 - 1.0)
         angle = math.atan2(sin, cos)
-    c[1] = angle - data_f[tol + 1]
-    d0 = data_f[tol + 2]
     row = 2
+    if data_i[7] == 0:
+        c[1] = angle - data_f[tol + 1]
+    else:  # a welder's angles in the seam frame (t', b), z the tool axis
+        rows = data_i[7]
+        _weld_rows(data_f, obs + 8 * obstacles, d, rows, r0, r1, r2, r3, r4, r5, r6, r7, r8, c)
+        row = 1 + rows
+    d0 = data_f[tol + 2]
     for q in range(k):
         base = frames + 12 * data_i[HEADER + n + q]
         sx0, sy0, sz0 = (
@@ -314,13 +345,22 @@ def pack_serial(step: Any) -> tuple[FloatArray, np.ndarray] | None:
     return packed
 
 
+def _weld_data(problem: Any, target: FloatArray) -> FloatArray:
+    """t', b and the three limits of a welder's angles at ``target`` (the twist's π when free,
+    never read); empty without them."""
+    weld = problem.weld
+    if weld is None:
+        return np.zeros(0)
+    travel, binormal = weld.frame(target)
+    twist = math.pi if weld.twist is None else weld.twist
+    return np.concatenate([travel, binormal, [weld.travel, weld.work, twist]])
+
+
 def _pack(step: Any) -> tuple[FloatArray, np.ndarray] | None:
     from redres.core.problem import NORM_CODES
     from redres.spatial.obstacles import CapsuleObstacle, SphereObstacle
 
     problem = step.problem
-    if getattr(problem, "weld", None) is not None:  # the kernel knows the cone, not the angles
-        return None
     chain = problem.spatial_chain
     obstacles = []
     for obstacle in problem.obstacles:
@@ -349,10 +389,12 @@ def _pack(step: Any) -> tuple[FloatArray, np.ndarray] | None:
             np.asarray(ends, dtype=float).reshape(-1),
             np.asarray(radii, dtype=float),
             np.asarray(obstacles, dtype=float).reshape(-1),
+            _weld_data(problem, target),
         ]
     ).astype(float)
     header = [chain.n_joints, links.size, 0, len(obstacles), NORM_CODES[problem.norm]]
-    header += [KIND_SERIAL, int(problem.free_axis), 0]
+    rows = 0 if problem.weld is None else problem.weld.limits.size
+    header += [KIND_SERIAL, int(problem.free_axis), rows]
     data_i = np.array(
         header + [int(v) for v in chain._revolute] + [int(v) for v in links], dtype=np.int64
     )
