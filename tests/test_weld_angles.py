@@ -302,3 +302,24 @@ def test_compiled_and_numpy_pattern_search_agree_with_the_angles() -> None:
     slow = resolve(problem, "pattern_search", {"backend": "numpy"})
     assert fast.success and slow.success
     assert fast.total_displacement_l1 == pytest.approx(slow.total_displacement_l1, abs=1e-9)
+
+
+def test_clearance_png_draws_the_angles_against_their_limits() -> None:
+    """The pictures judge a pose by the torch angles, not by the cone they replace."""
+    pytest.importorskip("matplotlib")
+    from redres.plots.clearance import clearance_figure
+    from redres.plots.data import spatial_geometry
+
+    end = "end = [0.45, 0.25, 0.15, 0.0, 1.0, 0.0, 0.0]"
+    first_sixth = "end = [0.45, -0.16666666666666666, 0.15, 0.0, 1.0, 0.0, 0.0]"
+    scenario = seam((CONE, BOX), (end, first_sixth), ("steps = 90", "steps = 15"))
+    run = run_scenario(scenario, "slsqp")
+    assert run.verification.ok
+    assert math.degrees(run.verification.max_orientation_error_rad) > 3.0  # past the inner cone
+    geo = spatial_geometry(scenario, run.result.trajectory, run.summary)
+    assert geo.weld_errors is not None and geo.weld_errors.shape == (15, 2)
+    assert not geo.unmet().any()
+    bottom = clearance_figure(geo).axes[2]
+    assert bottom.get_ylabel() == "torch angles [deg]"
+    labels = bottom.get_legend_handles_labels()[1]
+    assert "±10 deg" in labels and "±3 deg" in labels

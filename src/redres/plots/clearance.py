@@ -4,8 +4,9 @@ Top: the clearance of each control point from its nearest obstacle and the small
 of the pose (control points and links) [mm] against the pose index, with d0; a planar run that
 keeps only control points also shows its whole links' clearance, which nothing kept. Middle:
 position errors |dx|, |dy| [mm] against the per-axis tolerance (a spatial arm: the distance
-‖p − p_d‖). Bottom: the orientation error [deg] against its tolerance. Poses that miss a limit
-are marked with red crosses.
+‖p − p_d‖). Bottom: the orientation error [deg] against its tolerance (a welder's tolerance:
+the travel and work angles, each against its limit). Poses that miss a limit are marked with
+red crosses.
 """
 
 from __future__ import annotations
@@ -61,16 +62,10 @@ def clearance_figure(geo: RunGeometry) -> Figure:
     # instead of merging with the axis line.
     pos_ax.set_ylim(-ZERO_ROOM * top, top)
     pos_ax.legend(**BESIDE)
-    angle = np.degrees(errors[:, -1])
-    label = f"|d\u03c6| (max {np.max(angle, initial=0):.3g} deg)"
-    rot_ax.plot(poses, angle, color="C2", lw=1.4, label=label, zorder=3, clip_on=False)
-    rot_ax.axhline(
-        math.degrees(tol.orientation), color=style.TOLERANCE, ls="--", lw=1.2, label="tolerance"
-    )
-    rot_ax.set_ylabel("orientation error [deg]")
-    top = max(math.degrees(tol.orientation), float(np.max(angle, initial=0))) * 1.15
-    rot_ax.set_ylim(-ZERO_ROOM * top, top)
-    rot_ax.legend(**BESIDE)
+    if geo.weld_errors is not None:
+        _weld_panel(rot_ax, geo, poses)
+    else:
+        _orientation_panel(rot_ax, geo, poses)
     rot_ax.set_xlabel("pose index")
     unmet = np.flatnonzero(geo.unmet()) + 1
     for ax in (clear_ax, pos_ax, rot_ax):
@@ -86,6 +81,39 @@ def clearance_figure(geo: RunGeometry) -> Figure:
     clear_ax.set_title(geo.title(), fontsize=10)
     figure.subplots_adjust(left=0.1, right=0.66, top=0.95, bottom=0.07, hspace=0.1)
     return figure
+
+
+def _orientation_panel(axis: Any, geo: RunGeometry, poses: np.ndarray) -> None:
+    """The orientation error against its tolerance [deg]."""
+    tol = geo.scenario.tolerance
+    angle = np.degrees(geo.errors[:, -1])
+    label = f"|d\u03c6| (max {np.max(angle, initial=0):.3g} deg)"
+    axis.plot(poses, angle, color="C2", lw=1.4, label=label, zorder=3, clip_on=False)
+    axis.axhline(
+        math.degrees(tol.orientation), color=style.TOLERANCE, ls="--", lw=1.2, label="tolerance"
+    )
+    axis.set_ylabel("orientation error [deg]")
+    top = max(math.degrees(tol.orientation), float(np.max(angle, initial=0))) * 1.15
+    axis.set_ylim(-ZERO_ROOM * top, top)
+    axis.legend(**BESIDE)
+
+
+def _weld_panel(axis: Any, geo: RunGeometry, poses: np.ndarray) -> None:
+    """A welder's tolerance: |travel|, |work| (and |twist|) angles, each against its limit."""
+    assert geo.weld_errors is not None
+    top = 0.0
+    names = ("travel", "work", "twist")
+    for c, limit in enumerate(geo.weld_limits()):
+        values = np.degrees(geo.weld_errors[:, c])
+        label = f"|{names[c]}| (max {np.max(values, initial=0):.3g} deg)"
+        color = f"C{c + 2}"
+        axis.plot(poses, values, color=color, lw=1.4, label=label, zorder=3, clip_on=False)
+        shown = f"\u00b1{math.degrees(limit):g} deg"
+        axis.axhline(math.degrees(limit), color=color, ls="--", lw=1.2, label=shown)
+        top = max(top, math.degrees(limit), float(np.max(values, initial=0)))
+    axis.set_ylabel("torch angles [deg]")
+    axis.set_ylim(-ZERO_ROOM * top * 1.15, top * 1.15)
+    axis.legend(**BESIDE)
 
 
 def _clearance_panel(axis: Any, geo: RunGeometry, poses: np.ndarray) -> None:

@@ -76,6 +76,16 @@ class RunGeometry:
     """Pairs with their own d0 (a spatial arm's self-collision pairs beside its obstacle
     pairs): each group's smallest clearance per pose against its d0; empty when every
     clearance row has the scenario's d0."""
+    weld_errors: FloatArray | None = field(default=None, repr=False)
+    """A welder's tolerance: ``(k, w)`` |travel|, |work| (and |twist|) angles [rad] of poses
+    1..k, which replace the orientation angle's check; ``None`` otherwise."""
+
+    def weld_limits(self) -> tuple[float, ...]:
+        """The limits [rad] of :attr:`weld_errors`' columns (travel, work, twist)."""
+        tol = self.scenario.tolerance
+        names = ("travel_angle", "work_angle", "twist_angle")
+        limits = [getattr(tol, name, None) for name in names]
+        return tuple(float(v) for v in limits if v is not None)
 
     @functools.cached_property
     def link_clearance(self) -> FloatArray | None:
@@ -116,6 +126,9 @@ class RunGeometry:
         if self.errors.shape[-1] == 2:  # a spatial arm: distance [m] and angle [rad]
             limits = np.array([tol.position, tol.orientation])
         bad_pose = np.any(self.errors > limits + 1e-9, axis=-1)
+        if self.weld_errors is not None:  # the welder's angles replace the orientation angle
+            angles = np.any(self.weld_errors > np.array(self.weld_limits()) + 1e-9, axis=-1)
+            bad_pose = (self.errors[:, 0] > tol.position + 1e-9) | angles
         bad_clearance = self.clearance_margin()[1:] < -1e-9
         return np.asarray(bad_pose | bad_clearance)
 
@@ -220,6 +233,13 @@ def spatial_geometry(scenario: Any, traj: FloatArray, summary: dict[str, Any]) -
         point_clearance=point_clearance,
         errors=problem.task_errors(traj[1:], problem.targets[:k]) if k else np.zeros((0, 2)),
         clearance_groups=clearance_groups(scenario, problem, values),
+        weld_errors=(
+            None
+            if problem.weld is None
+            else problem.weld_errors(traj[1:], problem.targets[:k])
+            if k
+            else np.zeros((0, problem.weld.limits.size))
+        ),
     )
 
 
