@@ -323,3 +323,12 @@ def test_clearance_png_draws_the_angles_against_their_limits() -> None:
     assert bottom.get_ylabel() == "torch angles [deg]"
     labels = bottom.get_legend_handles_labels()[1]
     assert "±10 deg" in labels and "±3 deg" in labels
+
+
+def test_a_pose_missed_by_an_angle_points_to_its_key() -> None:
+    from redres.cli.hints import next_steps
+
+    message = "target (…) not met: best work angle 5.1 deg > tolerance 3 deg"
+    hints = next_steps({"status": "infeasible", "message": message}, "seam.toml", True)
+    assert any("tolerance.work_angle_deg" in hint for hint in hints), hints
+    assert not any("orientation_deg" in hint or "travel" in hint for hint in hints), hints

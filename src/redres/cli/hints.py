@@ -15,6 +15,9 @@ HINTS = (
     ("best clearance", "a smaller clearance.min_distance, or another method"),
     ("position error", "a looser tolerance.position, or another method"),
     ("orientation error", "a looser tolerance.orientation_deg, or another method"),
+    ("travel angle", "a looser tolerance.travel_angle_deg, or another method"),
+    ("work angle", "a looser tolerance.work_angle_deg, or another method"),
+    ("twist angle", "a looser tolerance.orientation_deg (the twist's bound), or another method"),
     ("per-step box", "a wider solver.step_bounds_deg, or a method without the box"),
     ("outside its limits", "wider robot.joint_limits, or another method"),
 )
