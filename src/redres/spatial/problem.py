@@ -48,7 +48,7 @@ from redres.spatial.rotations import (
 from redres.spatial.scenario import SpatialScenario
 from redres.spatial.tool import with_tool
 from redres.spatial.urdf import load_chain
-from redres.spatial.weld_angles import WeldTolerance, path_frames
+from redres.spatial.weld_angles import WeldTolerance, weld_tolerance
 
 
 @dataclass(frozen=True, eq=False)
@@ -416,15 +416,4 @@ def build_spatial_problem(scenario: SpatialScenario) -> SpatialProblem:
         capsule_shifts=tuple(shifts),
         max_step=scenario.solver.max_step_array(),
         weld=weld,
-    )
-
-
-def weld_tolerance(scenario: SpatialScenario, targets: FloatArray) -> WeldTolerance | None:
-    """The welder's angles of a scenario with their path frames (None: the cone)."""
-    spec = scenario.tolerance
-    if spec.travel_angle is None or spec.work_angle is None:
-        return None
-    travel, binormal = path_frames(targets[:, :3], quaternion_to_matrix(targets[:, 3:])[:, :, 2])
-    return WeldTolerance(
-        spec.travel_angle, spec.work_angle, spec.twist_angle, travel, binormal, targets
     )

@@ -10,7 +10,6 @@ closest features, or the deepest point of the segment inside). Only the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -21,6 +20,7 @@ from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, Sph
 from redres.spatial.scenario import SpatialScenario
 from redres.spatial.shapes.halfspace import HalfspaceObstacle
 from redres.spatial.tool_bodies import body_pair_set
+from redres.spatial.verify_seam import PositionOnly, seam_frames, torch_angles
 from redres.verify.verdict import SLACK, PoseFigures, Verification, row_failures, unusable
 
 Vec = tuple[float, float, float]
@@ -205,75 +205,6 @@ def _angle(r: np.ndarray, rd: np.ndarray, free_axis: bool) -> float:
     return math.atan2(sin, 0.5 * (float(np.trace(rel)) - 1.0))
 
 
-def _cross(a: Vec, b: Vec) -> Vec:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _column(r: np.ndarray, k: int) -> Vec:
-    return (float(r[0, k]), float(r[1, k]), float(r[2, k]))
-
-
-def _seam_frames(targets: np.ndarray) -> list[tuple[Vec, Vec]]:
-    """Each pose's travel direction t' and binormal b, from the targets alone.
-
-    t is the unit central difference of the positions (one-sided at the two ends),
-    b = z_d × t / |z_d × t|, t' = b × z_d. A pose whose t is zero or runs along z_d
-    (|z_d × t| <= 1e-9) borrows t from the nearest pose that has a frame (the earlier on a
-    tie); a pose equal in all seven numbers to an earlier one takes that pose's frame.
-    """
-    rows = [tuple(float(v) for v in row) for row in targets]
-    count = len(rows)
-    tangents: list[Vec | None] = []
-    axes = [_column(_target_rotation(np.asarray(row[3:])), 2) for row in rows]
-    for i in range(count):
-        before, after = rows[max(i - 1, 0)], rows[min(i + 1, count - 1)]
-        d = (after[0] - before[0], after[1] - before[1], after[2] - before[2])
-        length = _norm(d)
-        t = (d[0] / length, d[1] / length, d[2] / length) if length > 0.0 else None
-        if t is not None and _norm(_cross(axes[i], t)) <= 1e-9:
-            t = None
-        tangents.append(t)
-    have = [i for i, t in enumerate(tangents) if t is not None]
-    frames: list[tuple[Vec, Vec]] = []
-    first_of: dict[tuple[float, ...], int] = {}
-    for i in range(count):
-        earlier = first_of.setdefault(rows[i], i)
-        if earlier < i:
-            frames.append(frames[earlier])
-            continue
-        t = tangents[i]
-        if t is None:
-            t = tangents[min(have, key=lambda k: (abs(k - i), k))]
-        assert t is not None  # the scenario was refused at load otherwise
-        across = _cross(axes[i], t)
-        size = _norm(across)
-        b = (across[0] / size, across[1] / size, across[2] / size)
-        frames.append((_cross(b, axes[i]), b))
-    return frames
-
-
-def _weld_angles(r: np.ndarray, rd: np.ndarray, frame: tuple[Vec, Vec]) -> tuple[float, ...]:
-    """Travel α = atan2(z·t', z·z_d), work β = atan2(z·b, z·z_d) and the twist about the
-    torch axis γ = atan2(M10 - M01, M00 + M11), M = R_dᵀR [rad]."""
-    z, z_d = _column(r, 2), _column(rd, 2)
-    travel, binormal = frame
-    along = _dot(z, z_d)
-    x, y, x_d, y_d = _column(r, 0), _column(r, 1), _column(rd, 0), _column(rd, 1)
-    return (
-        math.atan2(_dot(z, travel), along),
-        math.atan2(_dot(z, binormal), along),
-        math.atan2(_dot(y_d, x) - _dot(x_d, y), _dot(x_d, x) + _dot(y_d, y)),
-    )
-
-
-@dataclass(frozen=True)
-class _PositionOnly:
-    """A tolerance whose cone is replaced (by a welder's angles): position only."""
-
-    position: float
-    orientation: float = math.inf
-
-
 def _collision_clearance(
     figures: PoseFigures, pose: int, pairs: list[tuple[float, float, str]]
 ) -> None:
@@ -344,7 +275,7 @@ def verify_spatial_trajectory(
     Pose errors are the position distance [m] and the orientation angle [rad] (between tool
     axes with a free axis), or with a welder's angles the travel and work angles (and the
     twist about the torch axis without a free axis) in each pose's seam frame
-    (:func:`_seam_frames`, computed here from the targets); clearance is the signed distance
+    (:mod:`redres.spatial.verify_seam`, computed from the targets); clearance is the signed distance
     of every link capsule, extra capsule and control point from every obstacle [m]; joint
     limits are the URDF's.
 
@@ -376,9 +307,9 @@ def verify_spatial_trajectory(
     spec_tol = scenario.tolerance
     free_axis = spec_tol.free_axis
     weld = spec_tol.travel_angle is not None and not free_motion
-    frames = _seam_frames(scenario.targets) if weld else []
+    frames = seam_frames(scenario.targets, _target_rotation) if weld else []
     weld_limits = (spec_tol.travel_angle, spec_tol.work_angle, spec_tol.twist_angle)
-    pose_tolerance = _PositionOnly(spec_tol.position) if weld else spec_tol
+    pose_tolerance = PositionOnly(spec_tol.position) if weld else spec_tol
     clearance_spec = scenario.clearance
     d0 = clearance_spec.min_distance
 
@@ -412,7 +343,7 @@ def verify_spatial_trajectory(
             e_rot = _angle(tip[:3, :3], desired, free_axis)
             figures.add_errors(i, e_pos, e_rot, pose_tolerance)
             if weld:
-                angles = _weld_angles(tip[:3, :3], desired, frames[i - 1])
+                angles = torch_angles(tip[:3, :3], desired, frames[i - 1])
                 figures.add_weld_angles(i, angles, weld_limits)
         if exact is not None:
             _collision_clearance(figures, i, exact.pairs(frame))

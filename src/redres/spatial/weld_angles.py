@@ -48,10 +48,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from redres.core.robot import FloatArray
+from redres.spatial.rotations import quaternion_to_matrix
+
+if TYPE_CHECKING:
+    from redres.spatial.scenario import SpatialScenario
 
 _PARALLEL = 1e-9
 """|z_d × t| below this: the tangent runs along the tool axis (no frame of its own)."""
@@ -214,3 +219,14 @@ def weld_angle_gradients(
     values.append(math.atan2(num, den))
     rows.append((den * d_num - num * d_den) / (num * num + den * den))
     return np.array(values), np.array(rows)
+
+
+def weld_tolerance(scenario: SpatialScenario, targets: FloatArray) -> WeldTolerance | None:
+    """The welder's angles of a scenario with their path frames (None: the cone)."""
+    spec = scenario.tolerance
+    if spec.travel_angle is None or spec.work_angle is None:
+        return None
+    travel, binormal = path_frames(targets[:, :3], quaternion_to_matrix(targets[:, 3:])[:, :, 2])
+    return WeldTolerance(
+        spec.travel_angle, spec.work_angle, spec.twist_angle, travel, binormal, targets
+    )
