@@ -120,7 +120,8 @@ def spatial_track(problem: Problem) -> Track:
     rotations = np.concatenate([rot0[None], problem.target_rotation(problem.targets)])
     positions = np.vstack([pos0, problem.targets[:, :3]])
     eps_p = np.concatenate([[0.0], np.full(problem.n_poses, problem.position_tolerance + SLACK)])
-    eps_o = np.concatenate([[0.0], np.full(problem.n_poses, problem.orientation_tolerance)])
+    # a welder's angles: the largest angle their box allows (the bound must relax, not tighten)
+    eps_o = np.concatenate([[0.0], np.full(problem.n_poses, problem.orientation_radius)])
     eps_o[1:] += SLACK
     frames = rotations[:, :, 2] if problem.free_axis else rotations
     return Track(positions, None, frames, eps_p, eps_o, _longest_lever(chain))

@@ -20,6 +20,7 @@ from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, Sph
 from redres.spatial.scenario import SpatialScenario
 from redres.spatial.shapes.halfspace import HalfspaceObstacle
 from redres.spatial.tool_bodies import body_pair_set
+from redres.spatial.verify_seam import PositionOnly, seam_frames, torch_angles
 from redres.verify.verdict import SLACK, PoseFigures, Verification, row_failures, unusable
 
 Vec = tuple[float, float, float]
@@ -272,8 +273,11 @@ def verify_spatial_trajectory(
     """Check a trajectory ``(k + 1, n)`` (row 0 the initial joints) against ``scenario``.
 
     Pose errors are the position distance [m] and the orientation angle [rad] (between tool
-    axes with a free axis); clearance is the signed distance of every link capsule, extra
-    capsule and control point from every obstacle [m]; joint limits are the URDF's.
+    axes with a free axis), or with a welder's angles the travel and work angles (and the
+    twist about the torch axis without a free axis) in each pose's seam frame
+    (:mod:`redres.spatial.verify_seam`, computed from the targets); clearance is the signed distance
+    of every link capsule, extra capsule and control point from every obstacle [m]; joint
+    limits are the URDF's.
 
     With ``free_motion`` every row (row 0 too) is a configuration of a move between poses
     (``[robot] home``): clearance and joint limits only, "pose k" naming row k. With
@@ -300,7 +304,12 @@ def verify_spatial_trajectory(
     figures = resume if resume is not None else PoseFigures([])
     failures = figures.failures
     poses = traj.shape[0] - 1
-    free_axis = scenario.tolerance.free_axis
+    spec_tol = scenario.tolerance
+    free_axis = spec_tol.free_axis
+    weld = spec_tol.travel_angle is not None and not free_motion
+    frames = seam_frames(scenario.targets, _target_rotation) if weld else []
+    weld_limits = (spec_tol.travel_angle, spec_tol.work_angle, spec_tol.twist_angle)
+    pose_tolerance = PositionOnly(spec_tol.position) if weld else spec_tol
     clearance_spec = scenario.clearance
     d0 = clearance_spec.min_distance
 
@@ -330,8 +339,12 @@ def verify_spatial_trajectory(
         if not free_motion:
             target = scenario.targets[i - 1]
             e_pos = float(np.linalg.norm(tip[:3, 3] - target[:3]))
-            e_rot = _angle(tip[:3, :3], _target_rotation(target[3:]), free_axis)
-            figures.add_errors(i, e_pos, e_rot, scenario.tolerance)
+            desired = _target_rotation(target[3:])
+            e_rot = _angle(tip[:3, :3], desired, free_axis)
+            figures.add_errors(i, e_pos, e_rot, pose_tolerance)
+            if weld:
+                angles = torch_angles(tip[:3, :3], desired, frames[i - 1])
+                figures.add_weld_angles(i, angles, weld_limits)
         if exact is not None:
             _collision_clearance(figures, i, exact.pairs(frame))
         segments: list[tuple[Vec, Vec, float]] = []
