@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import redres
+from redres.core.compiled import COMPILED
 from redres.solvers.pattern_search import kernel
 from redres.solvers.pattern_search.kernel_driver import pack_step
 
@@ -65,7 +66,7 @@ def test_kernel_options_keep_poses_met(options) -> None:
     assert redres.verify_trajectory(scenario, result.trajectory).ok
 
 
-@pytest.mark.skipif(not kernel.HAVE_NUMBA, reason="numba (the 'fast' extra) is not installed")
+@pytest.mark.skipif(not COMPILED, reason="numba (the 'fast' extra) is not installed")
 def test_compiled_and_interpreted_kernels_give_identical_bytes(tmp_path: Path) -> None:
     scenario = tmp_path / "s.toml"
     scenario.write_text(paper_text(steps=3))

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import redres
+from redres.core.compiled import COMPILED
 from redres.solvers.pattern_search import kernel as k
 from redres.solvers.pattern_search import serial_kernel
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, SphereObstacle
@@ -73,7 +74,7 @@ def test_boxes_are_left_to_the_numpy_path() -> None:
     assert serial_kernel.pack_serial(problem.step(1, problem.initial_joints)) is None
 
 
-@pytest.mark.skipif(not serial_kernel.compiled(), reason="the kernel runs compiled only")
+@pytest.mark.skipif(not COMPILED, reason="the kernel runs compiled only")
 def test_kernel_and_numpy_pattern_search_agree_on_a_few_poses() -> None:
     scenario = redres.load_scenario("panda-circle")
     problem = build_spatial_problem(scenario)  # type: ignore[arg-type]

@@ -29,9 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from redres.core.angles import TWO_PI, wrap_to_pi
+from redres.core.compiled import COMPILED as HAVE_NUMBA
+from redres.core.compiled import jit
 from redres.core.problem import NORM_CODES, Norm, step_norm
 from redres.core.robot import FloatArray
-from redres.solvers.self_motion.compiled import HAVE_NUMBA, jit
 
 # Largest number of floats in one dense transition block (bounds the memory of a dense step).
 _DENSE_BLOCK = 2_000_000

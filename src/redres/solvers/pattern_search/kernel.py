@@ -19,11 +19,10 @@ one per (control point, obstacle), then one per (clearance link, obstacle).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
+from redres.core.compiled import jit
 from redres.core.robot import FloatArray
 from redres.solvers.pattern_search.serial_kernel import (
     KIND_SERIAL,
@@ -32,14 +31,6 @@ from redres.solvers.pattern_search.serial_kernel import (
     serial_scratch,
     step_cost,
 )
-
-try:  # the ``fast`` extra
-    import numba
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    numba = None  # type: ignore[assignment]
-    HAVE_NUMBA = False
 
 # Integer settings passed to the kernel, by index.
 I_POLL_NP1, I_SUCCESS_ORDER, I_COMPLETE, I_VECTORIZED, I_NORM, I_MAX_ITER, I_MAX_EVALS = range(7)
@@ -68,21 +59,11 @@ _KINK = 0.5
 _TWO_PI = 2.0 * math.pi
 
 
-def _identity(function: Callable[..., Any]) -> Callable[..., Any]:
-    return function
-
-
-# Compiled and cached on disk with numba; plain Python otherwise (and under NUMBA_DISABLE_JIT=1).
-_jit: Callable[[Callable[..., Any]], Callable[..., Any]] = (
-    numba.njit(cache=True) if HAVE_NUMBA else _identity
-)
-
-
 HEADER = 8
 """Length of the integer header of ``data_i`` (see :func:`pack_problem`)."""
 
 
-@_jit
+@jit
 def constraint_total(data_i):
     """Number of constraints: task, clearance, and in reduced mode reach (and box) rows."""
     if data_i[5] == KIND_SERIAL:
@@ -93,7 +74,7 @@ def constraint_total(data_i):
     return m
 
 
-@_jit
+@jit
 def _complete(x, data_f, data_i, q):
     """Reduced mode: the configuration ``q`` from its first n - 3 joints ``x`` in closed form.
 
@@ -132,7 +113,7 @@ def _complete(x, data_f, data_i, q):
     return reach
 
 
-@_jit
+@jit
 def evaluate(x, data_f, data_i, c):
     """Objective of one point; its constraints are written into ``c``.
 
@@ -220,7 +201,7 @@ def evaluate(x, data_f, data_i, c):
     return step_cost(q, data_f, prev, n, norm)
 
 
-@_jit
+@jit
 def scratch_size(data_i):
     """Scratch floats :func:`evaluate` needs after the constraints."""
     if data_i[5] == KIND_SERIAL:
@@ -228,7 +209,7 @@ def scratch_size(data_i):
     return 3 * data_i[0] + 2
 
 
-@_jit
+@jit
 def _barrier(c, s):
     """:func:`~redres.solvers.pattern_search.alps.barrier_terms` for one constraint."""
     kink = _KINK * s
@@ -238,7 +219,7 @@ def _barrier(c, s):
     return -s * math.log1p(-_KINK) + d / (1.0 - _KINK) + 0.5 * d * d / (s * (1.0 - _KINK) ** 2)
 
 
-@_jit
+@jit
 def _barrier_slope(c, s):
     kink = _KINK * s
     if c < kink:
@@ -246,7 +227,7 @@ def _barrier_slope(c, s):
     return 1.0 / (1.0 - _KINK) + (c - kink) / (s * (1.0 - _KINK) ** 2)
 
 
-@_jit
+@jit
 def _merit(q, data_f, data_i, lower, upper, lam, shifts, tighten, restoring, best, c):
     """Merit of one point; offers it to the best-feasible record ``best`` (f, cmax, x...)."""
     f = evaluate(q, data_f, data_i, c)
@@ -275,7 +256,7 @@ def _merit(q, data_f, data_i, lower, upper, lam, shifts, tighten, restoring, bes
     return value
 
 
-@_jit
+@jit
 def _gps(
     x,
     fx,
@@ -374,7 +355,7 @@ def _gps(
     return fx, mesh, polls, evaluations, reason
 
 
-@_jit
+@jit
 def restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best, totals):
     """:func:`~redres.solvers.pattern_search.alps._restore_feasibility`, in place on x."""
     m = constraint_total(data_i)
@@ -407,7 +388,7 @@ def restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best, total
     totals[2] += out[2]
 
 
-@_jit
+@jit
 def alps_run(x, lower, upper, settings_f, settings_i, data_f, data_i, best, totals):
     """:func:`~redres.solvers.pattern_search.alps._alps_run`, in place on x; returns reason."""
     m = constraint_total(data_i)

@@ -7,6 +7,7 @@ from typing import cast
 
 import numpy as np
 
+from redres.core.compiled import COMPILED
 from redres.core.problem import NORM_CODES, StepProblem
 from redres.core.robot import FloatArray
 from redres.planar.problem import PlanarProblem
@@ -141,7 +142,7 @@ def serial_kernel_data(
 
     if options.backend == "numpy" or options.poll_order == "random":
         return None
-    if not step.problem.serial_chain_packable or not serial_kernel.compiled():
+    if not step.problem.serial_chain_packable or not COMPILED:
         return None
     return serial_kernel.pack_serial(step)
 

@@ -29,20 +29,12 @@ links k.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from redres.core.compiled import jit
 from redres.core.robot import FloatArray
-
-try:  # the ``fast`` extra
-    import numba
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    numba = None  # type: ignore[assignment]
-    HAVE_NUMBA = False
 
 KIND_SERIAL = 2
 """``data_i[5]`` of a packed spatial problem (the planar kernel's reduced flag is 0 or 1)."""
@@ -52,21 +44,7 @@ _TINY = 1e-300
 _EPS = 1e-14
 
 
-def _identity(function: Callable[..., Any]) -> Callable[..., Any]:
-    return function
-
-
-_jit: Callable[[Callable[..., Any]], Callable[..., Any]] = (
-    numba.njit(cache=True) if HAVE_NUMBA else _identity
-)
-
-
-def compiled() -> bool:
-    """Whether numba compiles the kernel here (not under ``NUMBA_DISABLE_JIT=1``)."""
-    return HAVE_NUMBA and not numba.config.DISABLE_JIT  # type: ignore[attr-defined]
-
-
-@_jit
+@jit
 def step_cost(x, data_f, prev, n, norm):
     """The step cost :math:`\\|x - q_{prev}\\|_p` of a packed problem (``q_prev`` at
     ``data_f[prev:prev + n]``; ``norm``: 1, 2, or 0 for the max norm), shared by the planar and
@@ -85,24 +63,24 @@ def step_cost(x, data_f, prev, n, norm):
     return f
 
 
-@_jit
+@jit
 def serial_constraint_total(data_i):
     """Task rows (2) plus one per (capsule, obstacle)."""
     return 2 + data_i[1] * data_i[3]
 
 
-@_jit
+@jit
 def serial_scratch(data_i):
     """Scratch floats after the constraints: frames (n + 2)·12."""
     return 12 * (data_i[0] + 2)
 
 
-@_jit
+@jit
 def _clip01(t):
     return min(1.0, max(0.0, t))
 
 
-@_jit
+@jit
 def _segment_gap(p1, q1, p2, q2):
     """:func:`redres.spatial.distances.segment_segment_distance` of one pair (tuples of 3)."""
     d1 = (q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2])
@@ -140,7 +118,7 @@ def _segment_gap(p1, q1, p2, q2):
     return math.sqrt(gx * gx + gy * gy + gz * gz)
 
 
-@_jit
+@jit
 def evaluate_serial(x, data_f, data_i, c):
     """Objective of configuration ``x``; its constraints go into ``c`` (module docstring)."""
     n = data_i[0]

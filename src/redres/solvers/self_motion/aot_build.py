@@ -19,10 +19,10 @@ def build(folder: Path | None = None) -> Path:
         warnings.simplefilter("ignore")
         from numba.pycc import CC
 
-    from redres.solvers.self_motion import compiled, kernel, zoom
+    from redres.core.compiled import compile_all
+    from redres.solvers.self_motion import kernel, zoom
 
-    for module in list(compiled._DEFERRED):  # kernels calling kernels need numba dispatchers
-        compiled._compile_module(module)
+    compile_all()  # kernels calling kernels need numba dispatchers
     target = folder or cache_dir()
     target.mkdir(parents=True, exist_ok=True)
     name = module_name()

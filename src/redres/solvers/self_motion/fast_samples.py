@@ -13,13 +13,13 @@ from typing import Any
 
 import numpy as np
 
+from redres.core.compiled import COMPILED as HAVE_NUMBA
 from redres.core.problem import NORM_CODES
 from redres.core.robot import FloatArray
 from redres.planar.problem import PlanarProblem
 from redres.planar.robot import PlanarRobot
 from redres.planar.scalar_check import MAX_JOINTS
 from redres.planar.self_motion import REACH_SLACK, SelfMotion
-from redres.solvers.self_motion.compiled import HAVE_NUMBA
 from redres.solvers.self_motion.kernel import assemble, continuous, score, wrist_cosine
 
 ENABLED = HAVE_NUMBA

@@ -31,8 +31,8 @@ from __future__ import annotations
 import numpy as np
 
 from redres.core.angles import TWO_PI
+from redres.core.compiled import jit
 from redres.solvers.self_motion.aot import exported
-from redres.solvers.self_motion.compiled import jit
 
 
 @jit

@@ -20,9 +20,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+from redres.core.compiled import COMPILED as HAVE_NUMBA
+from redres.core.compiled import jit
 from redres.core.robot import FloatArray
 from redres.solvers.self_motion.aot import exported
-from redres.solvers.self_motion.compiled import HAVE_NUMBA, jit
 
 CostFn = Callable[[FloatArray, np.ndarray], tuple[FloatArray, FloatArray]]
 """``cost(x, rows)`` for points ``x`` ``(b, P)`` of brackets ``rows`` ``(b,)``: their costs

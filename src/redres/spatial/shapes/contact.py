@@ -24,11 +24,11 @@ so importing this module never imports numba. :func:`kernels` says which is in u
 from __future__ import annotations
 
 import math
-import os
 from typing import Any
 
 import numpy as np
 
+from redres.core import compiled
 from redres.core.robot import FloatArray
 
 _EPS = 1e-14  # as redres.spatial.distances: parallel directions and zero components
@@ -258,13 +258,9 @@ def kernels() -> dict[str, Any] | None:
     if not USE_COMPILED:
         return None
     if not _COMPILED:
-        if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+        if not compiled.COMPILED:
             return None
-        try:
-            import numba
-        except ImportError:
-            return None
-        jit = numba.njit(cache=True)
+        jit = compiled.compile_now
         module = globals()
         # The helpers first: a kernel calls whatever these module names hold when it compiles.
         for name in ("_box_sdf3", "_clip", "_cylinder_sdf", "_segment_in_frame"):

@@ -1,0 +1,89 @@
+"""The one rule by which redres' scalar-loop kernels are compiled: numba where it is installed.
+
+Every kernel is written once, as plain Python on floats and arrays, and decorated with
+:func:`jit`:
+
+* with the ``fast`` extra (numba), it is compiled by ``numba.njit(cache=True)``, on its first
+  call: decorating imports nothing, so importing a kernel module never imports numba (about
+  0.25 s), and a process whose kernels were compiled ahead of time
+  (:mod:`redres.solvers.self_motion.aot`) never imports it at all. The first call of any kernel
+  of a module compiles, or loads from numba's disk cache, every kernel of that module, after
+  those of the kernel modules it imports kernels from: a kernel calling a kernel then finds a
+  numba dispatcher, not the Python function;
+* without numba, or under ``NUMBA_DISABLE_JIT=1``, the function is returned unchanged and runs
+  interpreted: the same operations in the same order, so the same numbers to the last bit.
+
+Where interpreted scalar loops would be slower than the NumPy code they replace, the callers
+choose the NumPy code unless :data:`COMPILED`.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+from collections.abc import Callable
+from typing import Any
+
+COMPILED = os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0") and (
+    importlib.util.find_spec("numba") is not None
+)
+"""Whether :func:`jit` compiles (numba installed, ``NUMBA_DISABLE_JIT`` unset or 0)."""
+
+_PENDING: dict[str, list[Callable[..., Any]]] = {}
+"""The kernels not compiled yet, by module name."""
+
+
+def jit(function: Callable[..., Any]) -> Callable[..., Any]:
+    """``function`` compiled by numba on its first call (module docstring), or unchanged."""
+    if not COMPILED:
+        return function
+    module_name = function.__module__
+    _PENDING.setdefault(module_name, []).append(function)
+    name = function.__name__
+    target: list[Callable[..., Any]] = []
+
+    def call(*args: Any) -> Any:
+        if not target:
+            compile_module(module_name)
+            target.append(getattr(sys.modules[module_name], name))
+        return target[0](*args)
+
+    call.__name__ = name
+    call.__qualname__ = function.__qualname__
+    call.__doc__ = function.__doc__
+    call.__module__ = module_name
+    call.py_func = function  # type: ignore[attr-defined]
+    call.deferred_module = module_name  # type: ignore[attr-defined]
+    return call
+
+
+def compile_module(module_name: str) -> None:
+    """Compile every pending kernel of ``module_name`` (and first of the kernel modules whose
+    kernels it imported by name), replacing each module attribute by its numba dispatcher."""
+    functions = _PENDING.pop(module_name, None)
+    if functions is None:
+        return
+    import numba
+
+    module = sys.modules[module_name]
+    for key, value in list(vars(module).items()):
+        source = getattr(value, "deferred_module", None)
+        if source is not None and source != module_name:
+            compile_module(source)
+            setattr(module, key, getattr(sys.modules[source], value.__name__))
+    for function in functions:
+        setattr(module, function.__name__, numba.njit(cache=True)(function))
+
+
+def compile_all() -> None:
+    """Compile every pending kernel (before numba's ahead-of-time compiler reads them)."""
+    for module_name in list(_PENDING):
+        compile_module(module_name)
+
+
+def compile_now(function: Callable[..., Any]) -> Callable[..., Any]:
+    """``numba.njit(cache=True)(function)`` at once (call only where :data:`COMPILED`)."""
+    import numba
+
+    return numba.njit(cache=True)(function)
