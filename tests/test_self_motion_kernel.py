@@ -240,19 +240,25 @@ def test_compiled_zoom_makes_the_numpy_paths_choices(monkeypatch) -> None:
         assert np.array_equal(a, b, equal_nan=True)
 
 
-def test_compiled_zoom_cost_gives_one_branchs_bits(paper_problem, monkeypatch) -> None:
+def test_compiled_zoom_gives_the_numpy_paths_bits(paper_problem, monkeypatch) -> None:
     rng = np.random.default_rng(12)
     q0 = paper_problem.initial_joints
     lower, upper = np.full(4, -np.inf), np.full(4, np.inf)
     motion, target = SelfMotion(paper_problem.robot), paper_problem.targets[3]
     sampler = PoseSampler(motion, paper_problem, target, q0, lower, upper, "redundant_joints")
-    branch = np.array([0, 1, 1, 0])
-    x = q0[0] + rng.uniform(-np.pi, np.pi, (4, 65))
-    rows = np.arange(4)
+    params = q0[0] + rng.uniform(-np.pi, np.pi, (200, 1))
+    scan = sampler.both_branches(params)
+    k, branch = np.nonzero(scan.feasible)  # brackets start at feasible points
+    pick = rng.choice(k.size, 6, replace=False)
+    k, branch = k[pick], branch[pick]
+    assert set(branch) == {0, 1}
     runs = []
     for enabled in (True, False):
         monkeypatch.setattr(fast_samples, "ENABLED", enabled)
-        runs.append(dataclasses.replace(sampler).branch_cost(branch)(x, rows))
+        fresh = dataclasses.replace(sampler)
+        assert (fresh._packed is not None) == enabled
+        found = (params[k, 0], scan.cost[k, branch], scan.q[k, branch], branch, 0.3, 1e-9, 17)
+        runs.append(fresh.zoom(*found))
     for a, b in zip(*runs, strict=True):
-        assert a.shape == b.shape and np.array_equal(a, b)
-    assert np.any(np.isfinite(runs[1][0])) and not np.all(np.isfinite(runs[1][0]))
+        assert np.shape(a) == np.shape(b) and np.array_equal(a, b)
+    assert runs[0][3] > 0 and runs[0][4] > 1  # evaluations, levels

@@ -1,23 +1,27 @@
-r"""One planar configuration's pose errors and clearances in Python floats.
+r"""One planar configuration's pose errors and clearances through the compiled geometry kernel.
 
 :meth:`redres.core.problem.Problem.check` is asked about one configuration at a time by every
 sequential method (each pose's record) and by the scalar solvers; for 4 joints its NumPy path
 is some forty calls on arrays of a few elements, ~20 µs of call overhead for ~100 flops. Here
-the same formulas (:class:`~redres.planar.robot.PlanarRobot`, :mod:`redres.planar.obstacles`) run on
-Python floats, with the same operations in the same order: cos and sin come from NumPy, sums
-run left to right as NumPy sums an axis shorter than 8, and Python's float ``%`` is NumPy's
-``remainder``. The numbers are the NumPy path's to the last bit (tested).
+the joints and clearances come from :mod:`redres.planar.geometry_kernel` (the formulas of
+:class:`~redres.planar.robot.PlanarRobot` and :mod:`redres.planar.obstacles`, with the same
+operations in the same order: sums run left to right as NumPy sums an axis shorter than 8),
+compiled by numba, and the pose errors from Python floats (Python's float ``%`` is NumPy's
+``remainder``). The numbers are the NumPy path's to the last bit where NumPy's ``cos`` and
+``sin`` are libm's (tested; see the kernel's docstring). Without numba the NumPy path runs.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from redres.core.angles import TWO_PI
+from redres.core.compiled import COMPILED
 from redres.core.robot import FloatArray
+from redres.planar.geometry_kernel import clearances, joint_positions
 from redres.planar.robot import PlanarRobot
 
 if TYPE_CHECKING:
@@ -32,7 +36,8 @@ def applies(problem: PlanarProblem, q: FloatArray) -> bool:
     """Whether :func:`check_one` gives the NumPy path's numbers for ``q``."""
     robot = problem.robot
     return (
-        type(robot) is PlanarRobot  # a subclass may change the kinematics these formulas copy
+        COMPILED
+        and type(robot) is PlanarRobot  # a subclass may change the kinematics these formulas copy
         and problem.packed_circles() is not None  # the formulas below are a circle's
         and isinstance(q, np.ndarray)
         and q.ndim == 1
@@ -49,56 +54,47 @@ def check_one(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Task errors ``(2,)``, clearances ``(c,)`` and constraints ``(3 + c,)`` of one
     configuration ``q`` ``(n,)`` [rad] (see :meth:`~redres.planar.problem.PlanarProblem.check`)."""
-    robot = problem.robot
-    assert isinstance(robot, PlanarRobot)
-    alpha = np.cumsum(q)
-    lengths = robot.link_lengths.tolist()
-    base_x, base_y = robot.base.tolist()
-    # Link vectors l_k (cos α_k, sin α_k) and their running sums (the joints minus the base).
-    cos_a, sin_a = np.cos(alpha).tolist(), np.sin(alpha).tolist()
-    step_x = [length * c for length, c in zip(lengths, cos_a, strict=True)]
-    step_y = [length * s for length, s in zip(lengths, sin_a, strict=True)]
-    sum_x, sum_y = [step_x[0]], [step_y[0]]
-    for k in range(1, len(step_x)):
-        sum_x.append(sum_x[-1] + step_x[k])
-        sum_y.append(sum_y[-1] + step_y[k])
+    geometry = _geometry(problem)
+    n = q.size
+    xs, ys = np.empty(n + 1), np.empty(n + 1)
+    angle = joint_positions(q, *geometry[:3], n, xs, ys)
+    clearance = np.empty(geometry[-1])
+    clearances(xs, ys, *geometry[3:-1], clearance)
     # Pose errors |x - x_d|, |y - y_d|, |wrap(φ - φ_d)| (Problem.pose_errors).
     x_d, y_d, phi_d = np.asarray(target, dtype=float).tolist()
-    dphi = float(alpha[-1]) - phi_d
+    dphi = float(angle) - phi_d
     pose = [
-        abs(base_x + sum_x[-1] - x_d),
-        abs(base_y + sum_y[-1] - y_d),
+        abs(float(xs[n]) - x_d),
+        abs(float(ys[n]) - y_d),
         abs(dphi - TWO_PI * round(dphi / TWO_PI)),  # wrap_to_pi's operations, as scalars
     ]
-    clearances: list[float] = []
-    circles = problem.packed_circles()
-    assert circles is not None  # applies() checked it
-    radii = circles[1].tolist()
-    if radii and (problem.control_points.shape[0] or problem.clearance_links):
-        joints = [(base_x, base_y)] + [
-            (sx + base_x, sy + base_y) for sx, sy in zip(sum_x, sum_y, strict=True)
-        ]
-        centers = circles[0].tolist()
-        for link, fraction in problem.control_points.tolist():
-            (ax, ay), (bx, by) = joints[int(link) - 1], joints[int(link)]
-            px, py = ax + fraction * (bx - ax), ay + fraction * (by - ay)
-            for (cx, cy), radius in zip(centers, radii, strict=True):
-                dx, dy = px - cx, py - cy
-                clearances.append(math.sqrt(dx * dx + dy * dy) - radius)
-        for link in problem.clearance_links:
-            (ax, ay), (bx, by) = joints[link - 1], joints[link]
-            abx, aby = bx - ax, by - ay
-            length2 = abx * abx + aby * aby
-            for (cx, cy), radius in zip(centers, radii, strict=True):
-                t = ((cx - ax) * abx + (cy - ay) * aby) / (length2 if length2 > 0 else 1.0)
-                t = min(max(t, 0.0), 1.0)
-                dx, dy = ax + t * abx - cx, ay + t * aby - cy
-                clearances.append(math.sqrt(dx * dx + dy * dy) - radius)
-    tolerance = problem.tolerance.tolist()
-    constraints = [e - tol for e, tol in zip(pose, tolerance, strict=True)]
-    constraints += [problem.min_distance - c for c in clearances]
-    return (
-        np.array([max(pose[0], pose[1]), pose[2]]),
-        np.array(clearances, dtype=float),
-        np.array(constraints, dtype=float),
-    )
+    constraints = np.empty(3 + clearance.size)
+    constraints[:3] = np.subtract(pose, problem.tolerance)
+    constraints[3:] = problem.min_distance - clearance
+    return np.array([max(pose[0], pose[1]), pose[2]]), clearance, constraints
+
+
+def _geometry(problem: PlanarProblem) -> tuple[Any, ...]:
+    """The kernel's arguments for ``problem``: lengths, base x, y, control-point links and
+    fractions, clearance links, disc centres ``(2 o,)`` and radii, and the number of pairs;
+    remembered on the (frozen) problem, which is asked for every pose's record."""
+    memo: dict[str, tuple[Any, ...]] = problem.__dict__.setdefault("_scalar_check_memo", {})
+    if "geometry" not in memo:
+        robot = problem.robot
+        assert isinstance(robot, PlanarRobot)  # applies() checked it
+        circles = problem.packed_circles()
+        assert circles is not None  # applies() checked it
+        points = np.asarray(problem.control_points, dtype=float).reshape(-1, 2)
+        links = np.array(problem.clearance_links, dtype=np.int64)
+        memo["geometry"] = (
+            np.array(robot.link_lengths, dtype=float),
+            float(robot.base[0]),
+            float(robot.base[1]),
+            points[:, 0].astype(np.int64),
+            np.ascontiguousarray(points[:, 1]),
+            links,
+            np.ascontiguousarray(circles[0], dtype=float).ravel(),
+            np.ascontiguousarray(circles[1], dtype=float),
+            (points.shape[0] + links.size) * circles[1].size,
+        )
+    return memo["geometry"]

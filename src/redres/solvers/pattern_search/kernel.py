@@ -24,6 +24,7 @@ import numpy as np
 
 from redres.core.compiled import jit
 from redres.core.robot import FloatArray
+from redres.planar.geometry_kernel import clearances, joint_positions
 from redres.solvers.pattern_search.serial_kernel import (
     KIND_SERIAL,
     evaluate_serial,
@@ -141,15 +142,7 @@ def evaluate(x, data_f, data_i, c):
     else:
         for j in range(n):
             q[j] = x[j]
-    base_x = data_f[n]
-    base_y = data_f[n + 1]
-    px[0] = base_x
-    py[0] = base_y
-    angle = 0.0
-    for j in range(n):
-        angle += q[j]
-        px[j + 1] = px[j] + data_f[j] * math.cos(angle)
-        py[j + 1] = py[j] + data_f[j] * math.sin(angle)
+    angle = joint_positions(q, data_f, data_f[n], data_f[n + 1], n, px, py)
     t = n + 2
     dphi = angle - data_f[t + 2]
     dphi = dphi - _TWO_PI * math.floor((dphi + math.pi) / _TWO_PI)
@@ -161,35 +154,20 @@ def evaluate(x, data_f, data_i, c):
     frac0 = prev + n
     cen0 = frac0 + k
     rad0 = cen0 + 2 * obstacles
+    pairs = clearances(
+        px,
+        py,
+        data_i[HEADER : HEADER + k],
+        data_f[frac0:cen0],
+        data_i[HEADER + k : HEADER + k + links],
+        data_f[cen0:rad0],
+        data_f[rad0 : rad0 + obstacles],
+        c[3:],
+    )
     row = 3
-    for p in range(k):
-        link = data_i[HEADER + p]
-        fr = data_f[frac0 + p]
-        cx = px[link - 1] + fr * (px[link] - px[link - 1])
-        cy = py[link - 1] + fr * (py[link] - py[link - 1])
-        for o in range(obstacles):
-            dx = cx - data_f[cen0 + 2 * o]
-            dy = cy - data_f[cen0 + 2 * o + 1]
-            c[row] = d0 - (math.sqrt(dx * dx + dy * dy) - data_f[rad0 + o])
-            row += 1
-    for s in range(links):
-        link = data_i[HEADER + k + s]
-        ax = px[link - 1]
-        ay = py[link - 1]
-        abx = px[link] - ax
-        aby = py[link] - ay
-        length2 = abx * abx + aby * aby
-        for o in range(obstacles):
-            ox = data_f[cen0 + 2 * o]
-            oy = data_f[cen0 + 2 * o + 1]
-            tt = 0.0
-            if length2 > 0.0:
-                tt = ((ox - ax) * abx + (oy - ay) * aby) / length2
-                tt = min(1.0, max(0.0, tt))
-            dx = ax + tt * abx - ox
-            dy = ay + tt * aby - oy
-            c[row] = d0 - (math.sqrt(dx * dx + dy * dy) - data_f[rad0 + o])
-            row += 1
+    for _ in range(pairs):
+        c[row] = d0 - c[row]
+        row += 1
     if data_i[5]:
         c[row] = reach
         row += 1

@@ -44,16 +44,23 @@ from types import ModuleType
 from typing import Any
 
 SIGNATURES = {
-    "wrist_cosine": "void(f8[:,::1], f8[:,::1], f8[::1], f8[::1], i8, f8, f8, f8[::1], f8, f8, "
-    "f8, f8[:,::1], f8[::1], b1[::1])",
-    "assemble": "void(f8[:,::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], i8, f8[::1], "
-    "f8[:,::1], b1, f8[:,::1], f8[:,::1])",
-    "score": "void(f8[:,::1], f8[:,::1], f8[:,::1], b1[::1], f8[::1], i8[::1], f8[:,::1], "
-    "i8[::1], f8[::1], b1[::1], f8[::1])",
+    "sample": "void(f8[:,::1], f8[::1], f8[:,::1], i8, f8[:,::1], b1, f8[::1], i8[::1], f8[::1], "
+    "f8[:,::1], i8[::1], f8[:,::1], f8[::1], b1[::1], b1[::1], f8[::1])",
+    "continuous": "void(f8[:,::1], f8[::1], f8[:,::1], b1)",
+    "score": "void(f8[:,::1], b1[::1], f8[::1], i8[::1], f8[::1], f8[:,::1], i8[::1], f8[::1], "
+    "b1[::1], f8[::1])",
     "keep_best": "void(f8[:,::1], f8[:,::1], f8[:,:,::1], f8[::1], f8[::1], f8[:,::1])",
+    "zoom": "void(f8[::1], f8[::1], f8[:,::1], f8[::1], f8, f8, f8[::1], f8[:,::1], f8[:,::1], "
+    "b1, f8[::1], i8[::1], f8[::1], f8[:,::1], i8[::1], i8[::1])",
 }
-"""The exported kernels and their signatures (``keep_best`` is :mod:`.zoom`'s)."""
-_SOURCES = ("kernel.py", "zoom.py", "aot.py")
+"""The exported kernels of :mod:`.kernel` and their signatures."""
+_SOURCES = (
+    "solvers/self_motion/kernel.py",
+    "solvers/self_motion/zoom.py",
+    "solvers/self_motion/aot.py",
+    "planar/geometry_kernel.py",
+)
+"""The files whose code the module holds, from the package's folder."""
 
 
 def cache_dir() -> Path:
@@ -79,9 +86,9 @@ def _installed(package: str) -> str:
 def module_name() -> str:
     """The module's name: a digest of the kernels' source and the versions that compile it."""
     digest = hashlib.sha256()
-    here = Path(__file__).resolve().parent
+    package = Path(__file__).resolve().parents[2]
     for name in _SOURCES:
-        digest.update((here / name).read_bytes())
+        digest.update((package / name).read_bytes())
     import numpy
 
     for part in (sys.version, platform.machine(), numpy.__version__, _installed("numba")):

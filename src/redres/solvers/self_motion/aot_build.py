@@ -20,7 +20,7 @@ def build(folder: Path | None = None) -> Path:
         from numba.pycc import CC
 
     from redres.core.compiled import compile_all
-    from redres.solvers.self_motion import kernel, zoom
+    from redres.solvers.self_motion import kernel
 
     compile_all()  # kernels calling kernels need numba dispatchers
     target = folder or cache_dir()
@@ -30,7 +30,7 @@ def build(folder: Path | None = None) -> Path:
     cc.output_dir = str(target)
     cc.verbose = False
     cc.target_cpu = "host"  # as the JIT does: the module is built where it runs
-    kernels = {**kernel.JIT_KERNELS, **zoom.JIT_KERNELS}
+    kernels = kernel.JIT_KERNELS
     for function, signature in SIGNATURES.items():
         jitted = kernels[function]
         cc.export(function, signature)(getattr(jitted, "py_func", jitted))

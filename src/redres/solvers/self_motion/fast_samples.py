@@ -7,6 +7,7 @@ computed with NumPy. Both give the NumPy path's numbers to the last bit (:mod:`~
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -20,7 +21,8 @@ from redres.planar.problem import PlanarProblem
 from redres.planar.robot import PlanarRobot
 from redres.planar.scalar_check import MAX_JOINTS
 from redres.planar.self_motion import REACH_SLACK, SelfMotion
-from redres.solvers.self_motion.kernel import assemble, continuous, score, wrist_cosine
+from redres.solvers.self_motion import kernel
+from redres.solvers.self_motion.kernel import continuous, sample, score
 
 ENABLED = HAVE_NUMBA
 """Whether :class:`~.samples.PoseSampler` uses the kernels (tests switch it to compare)."""
@@ -57,19 +59,15 @@ def supported(
 
 @dataclass(frozen=True)
 class PackedProblem:
-    """What the kernels need of a problem (:func:`~.kernel.score` reads ``data``, ``codes``)."""
+    """What the kernels need of a problem (the arguments of :func:`~.kernel.score`)."""
 
     limits: FloatArray
     has_limits: bool
     data: FloatArray
-    links: np.ndarray
+    geometry_i: np.ndarray
+    geometry_f: FloatArray
     codes: np.ndarray
     redundancy: int
-    links_used: int
-    """Links whose angle the clearances need: up to the farthest control point or link."""
-    lengths: FloatArray
-    rho: tuple[float, float]
-    """Lengths of links a and b of the default chart [m] (the last-but-two and -one)."""
 
 
 @dataclass(frozen=True)
@@ -100,28 +98,25 @@ def pack_problem(
     circles = problem.packed_circles()
     assert circles is not None  # applies() checked it
     centers, radii = circles
-    used = [int(link) for link, _ in problem.control_points] + list(problem.clearance_links)
-    data = np.concatenate(
-        [
-            [robot.base[0], robot.base[1], problem.min_distance, tie_weight],
-            robot.link_lengths,
-            np.asarray(problem.control_points, dtype=float).ravel(),
-            np.column_stack([centers, radii]).ravel(),
-        ]
-    )
+    points = np.asarray(problem.control_points, dtype=float).reshape(-1, 2)
+    links = [int(link) for link in problem.clearance_links]
+    used = [int(link) for link in points[:, 0]] + links
+    lengths = robot.link_lengths
+    data = [robot.base[0], robot.base[1], problem.min_distance, tie_weight]
+    data += [lengths[-3], lengths[-2], 1.0 + REACH_SLACK]  # links a and b of the default chart
     tie = TIE_CODE[tie_break] if problem.norm != 2 else 0
-    codes = [problem.control_points.shape[0], radii.size]
-    codes += [NORM_CODES[problem.norm], tie, motion.redundancy]
+    codes = [NORM_CODES[problem.norm], tie, motion.redundancy]
+    codes += [max(used, default=0) if radii.size else 0, radii.size]
     found = PackedProblem(
         limits=np.zeros((robot.n_joints, 2)) if limits is None else np.array(limits, dtype=float),
         has_limits=limits is not None,
-        data=np.ascontiguousarray(data, dtype=float),
-        links=np.array(problem.clearance_links, dtype=np.int64),
+        data=np.concatenate([data, lengths]).astype(float),
+        geometry_i=np.array(
+            [points.shape[0], len(links), *points[:, 0].astype(np.int64), *links], dtype=np.int64
+        ),
+        geometry_f=np.concatenate([points[:, 1], centers.ravel(), radii]).astype(float),
         codes=np.array(codes, dtype=np.int64),
         redundancy=motion.redundancy,
-        links_used=max(used, default=0) if radii.size else 0,
-        lengths=np.array(robot.link_lengths, dtype=float),
-        rho=(float(robot.link_lengths[-3]), float(robot.link_lengths[-2])),
     )
     memo[key] = found
     return found
@@ -190,18 +185,6 @@ def evaluate(
     )
 
 
-def evaluate_rows(
-    packed: PackedPose, params: FloatArray, signs: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """:func:`evaluate` for one target, r = 1 and parameters ``(b, P)`` whose row i is on the
-    branch of ``signs[i * P : (i + 1) * P]`` (±1, repeated per point): costs ``(b, P)`` and
-    configurations ``(b, P, n)``, without :func:`evaluate`'s broadcasting (the zoom's levels)."""
-    b, points = params.shape
-    s = np.ascontiguousarray(params, dtype=float).reshape(b * points, 1)
-    q, cost = _evaluate_flat(packed, s, signs, packed.wrist[:, None], 0)[:2]
-    return cost.reshape(b, points), q.reshape(b, points, -1)
-
-
 def evaluate_pairs(
     packed: PackedPose, params: FloatArray
 ) -> tuple[FloatArray, FloatArray, np.ndarray, np.ndarray, FloatArray]:
@@ -222,72 +205,77 @@ def evaluate_pairs(
 def _evaluate_flat(
     packed: PackedPose, s: FloatArray, signs: FloatArray, wrist_target: FloatArray, step: int
 ) -> tuple[FloatArray, FloatArray, np.ndarray, np.ndarray, FloatArray]:
-    """The stages on flat samples ``s`` ``(P, r)`` and ``signs`` ``(P,)``; the targets'
-    ``(3, ·)`` rows are read at ``p * step``."""
+    """:func:`~.kernel.sample` on flat samples ``s`` ``(P, r)`` and ``signs`` ``(P,)``; the
+    targets' ``(3, ·)`` columns are read at ``p * step``."""
     constants = packed.problem
     size, r = s.shape
-    n = r + 3
-    if r == 1:
-        angles = 0.0 + s  # the absolute angle of the fixed link, as SelfMotion.branch sums it
-    else:
-        angles = np.empty((size, r))
-        angle: Any = 0.0
-        for k in range(r):
-            angle = angle + s[:, k]
-            angles[:, k] = angle
-    rho1, rho2 = constants.rho
-    offset, cosine = np.empty((2, size)), np.empty(size)  # d = w - P_a, cos θ
-    reachable = np.empty(size, dtype=bool)
-    wrist_cosine(
-        np.cos(angles),
-        np.sin(angles),
-        wrist_target[0],
-        wrist_target[1],
-        step,
-        constants.data[0],
-        constants.data[1],
-        constants.lengths,
-        rho1,
-        rho2,
-        1.0 + REACH_SLACK,
-        offset,
-        cosine,
-        reachable,
-    )
-    theta = signs * np.arccos(cosine)
-    atan_d = np.arctan2(offset[1], offset[0])
-    atan_w = np.arctan2(rho2 * np.sin(theta), rho1 + rho2 * np.cos(theta))
-    q, alpha = np.empty((size, n)), np.empty((size, constants.links_used))
-    before_a = angles[:, 0] if r == 1 else np.ascontiguousarray(angles[:, r - 1])
-    assemble(
+    q, cost = np.empty((size, r + 3)), np.empty(size)
+    feasible, reachable = np.empty(size, dtype=bool), np.empty(size, dtype=bool)
+    clearance = np.empty(size)
+    sample(
         s,
-        before_a,
-        atan_d,
-        atan_w,
-        theta,
-        wrist_target[2],
+        signs,
+        wrist_target,
         step,
-        packed.reference,
         constants.limits,
         constants.has_limits,
-        q,
-        alpha,
-    )
-    cost, feasible, clearance = np.empty(size), np.empty(size, dtype=bool), np.empty(size)
-    score(
-        q,
-        np.cos(alpha),
-        np.sin(alpha),
-        reachable,
         constants.data,
-        constants.links,
+        constants.geometry_i,
+        constants.geometry_f,
         packed.bounds,
         constants.codes,
+        q,
         cost,
         feasible,
+        reachable,
         clearance,
     )
     return q, cost, feasible, reachable, clearance
+
+
+def zoom(
+    packed: PackedPose,
+    centers: FloatArray,
+    values: FloatArray,
+    payload: FloatArray,
+    branch: np.ndarray,
+    half_width: float,
+    tolerance: float,
+    points: int,
+) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
+    """:func:`~.zoom.zoom_minimize` (same arguments, same results) of r = 1 brackets on the
+    elbow branches ``branch`` (0 or 1) for one target, in one call of :func:`~.kernel.zoom`."""
+    constants = packed.problem
+    x = np.array(centers, dtype=float)
+    best = np.array(values, dtype=float)
+    kept = np.array(payload, dtype=float)
+    counts = np.zeros(2, dtype=np.int64)
+    kernel.zoom(
+        x,
+        best,
+        kept,
+        1.0 - 2.0 * np.asarray(branch, dtype=float),
+        float(half_width),
+        float(tolerance),
+        _zoom_grid(max(5, points | 1)),
+        packed.wrist[:, None],
+        constants.limits,
+        constants.has_limits,
+        constants.data,
+        constants.geometry_i,
+        constants.geometry_f,
+        packed.bounds,
+        constants.codes,
+        counts,
+    )
+    return x, best, kept, int(counts[0]), int(counts[1])
+
+
+@functools.lru_cache(maxsize=8)
+def _zoom_grid(points: int) -> FloatArray:
+    """``linspace(-1, 1, points)``, as :func:`~.zoom.zoom_minimize` spaces a level (writable:
+    the kernels' compiled signatures take writable arrays; nothing writes it)."""
+    return np.linspace(-1.0, 1.0, points)
 
 
 def pack_bounds(lower: FloatArray, upper: FloatArray, reference: FloatArray) -> FloatArray:
@@ -304,13 +292,14 @@ def evaluate_configurations(
     shape = q.shape[:-1]
     size, n = math.prod(shape), q.shape[-1]
     flat = np.array(q, dtype=float).reshape(size, n)  # a copy: made continuous in place
-    alpha = np.empty((size, constants.links_used))
-    continuous(flat, bounds[2], constants.limits, constants.has_limits, alpha)
+    continuous(flat, bounds[2], constants.limits, constants.has_limits)
     reach = np.empty(size, dtype=bool)
     reach.reshape(shape)[...] = reachable
     cost, feasible, clearance = np.empty(size), np.empty(size, dtype=bool), np.empty(size)
-    arrays = (constants.data, constants.links, bounds, constants.codes, cost, feasible, clearance)
-    score(flat, np.cos(alpha), np.sin(alpha), reach, *arrays)
+    geometry = (constants.geometry_i, constants.geometry_f)
+    score(
+        flat, reach, constants.data, *geometry, bounds, constants.codes, cost, feasible, clearance
+    )
     return (
         flat.reshape(q.shape),
         cost.reshape(shape),

@@ -1,115 +1,127 @@
 # The kernel functions are untyped on purpose: numba infers their types when it compiles them.
 # mypy: disable-error-code="no-untyped-def"
-r"""The stages of :mod:`~redres.solvers.self_motion.samples`' evaluation, compiled.
+r""":mod:`~redres.solvers.self_motion.samples`' evaluation of samples, compiled.
 
 :class:`~redres.solvers.self_motion.samples.PoseSampler` evaluates a few hundred samples per
 call, a dozen calls per pose; in NumPy each call is about a hundred small-array operations, and
 their call overhead (not the arithmetic) is most of ``self_motion``'s time. Here the same
-computation runs in scalar loops compiled by numba (the ``fast`` extra), in four stages:
+computation runs in scalar loops compiled by numba (the ``fast`` extra), one call per
+evaluation:
 
-1. :func:`wrist_cosine` — the wrist offset :math:`d = w - P_a` and
-   :math:`\cos\theta = (\|d\|^2 - \rho_1^2 - \rho_2^2)/(2\rho_1\rho_2)` (closed_form's docstring);
-2. NumPy: :math:`\theta = \pm\arccos(\cos\theta)`, the two ``arctan2`` of :math:`A`;
-3. :func:`assemble` — the joints of both branches and their 2π-equivalents nearest the
-   reference (:func:`~redres.planar.self_motion.make_continuous`); for the other
-   charts the closed form stays NumPy's and :func:`continuous` does the rest;
-4. NumPy: cos and sin of the link angles; :func:`score` — clearances, bounds, step cost.
+* :func:`sample` — the whole evaluation in the default chart (the last three joints free): the
+  wrist offset :math:`d = w - P_a`,
+  :math:`\cos\theta = (\|d\|^2 - \rho_1^2 - \rho_2^2)/(2\rho_1\rho_2)` (closed_form's
+  docstring), :math:`\theta = \pm\arccos(\cos\theta)` and the joints of the branch, each moved
+  by whole turns to the equivalent nearest the reference
+  (:func:`~redres.planar.self_motion.make_continuous`), then :func:`score`'s figures;
+* :func:`continuous` and :func:`score` — the same after the closed form, for configurations any
+  chart computed with NumPy: clearances (the planar geometry kernel,
+  :mod:`redres.planar.geometry_kernel`), bounds and step cost.
 
-**Bit-identical to the NumPy path, by construction.** Every transcendental function (``cos``,
-``sin``, ``arccos``, ``arctan2``) is NumPy's own, called between the stages, because NumPy's
-SIMD ``arccos``/``arctan2`` differ from libm's in the last bit. The kernels do only +, −, ×,
-÷, √, min/max and comparisons, which IEEE 754 rounds the same everywhere, in the order the NumPy
-expressions evaluate them (sums over joints left to right, as NumPy reduces an axis shorter
-than 8; :func:`~.fast_samples.supported` refuses longer arms). So a run gives the same bytes
-with or without numba, and with numba the kernels give the same bits as when run interpreted.
-Without numba the NumPy path is used (interpreted scalar loops would be much slower).
-:mod:`~.fast_samples` calls the stages.
+**The NumPy path's bits.** The kernels do the NumPy expressions' operations in their order
+(sums over joints left to right, as NumPy reduces an axis shorter than 8;
+:func:`~.fast_samples.supported` refuses longer arms), +, −, ×, ÷ and √ rounded as IEEE 754
+rounds them everywhere, and ``cos``, ``sin``, ``acos`` and ``atan2`` from libm. NumPy calls
+libm's too except where it dispatches them to AVX-512 code, which may differ in the last bit:
+there the two paths agree to about 1e-15 rad instead of bit for bit. With numba the kernels
+give the same bits as when run interpreted. Without numba the NumPy path is used (interpreted
+scalar loops would be much slower). :mod:`~.fast_samples` calls the kernels.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from redres.core.angles import TWO_PI
 from redres.core.compiled import jit
+from redres.planar.geometry_kernel import clearances, joint_positions
 from redres.solvers.self_motion.aot import exported
+
+# ``data`` of the kernels, by index (then the link lengths).
+D_BASE_X, D_BASE_Y, D_D0, D_TIE_WEIGHT, D_RHO1, D_RHO2, D_SLACK, D_LENGTHS = range(8)
+# ``codes`` of the kernels, by index.
+C_NORM, C_TIE, C_R, C_LINKS_USED = range(4)
 
 
 @jit
-def wrist_cosine(
-    cos_a, sin_a, dx0, dy0, step, base_x, base_y, lengths, rho1, rho2, slack, out_d, out_c, reach
+def sample(
+    s,
+    signs,
+    wrist,
+    step,
+    limits,
+    has_limits,
+    data,
+    geometry_i,
+    geometry_f,
+    bounds,
+    codes,
+    q,
+    cost,
+    feasible,
+    reachable,
+    clearance,
 ):
-    r"""Stage 1: :math:`d = (x - l_n\cos\varphi - P_{a,x},\ y - l_n\sin\varphi - P_{a,y})` with
-    :math:`P_a = b + \sum_{k<a} l_k (\cos\alpha_k, \sin\alpha_k)`, and :math:`\cos\theta`.
+    r"""Samples of the default chart: configurations, cost, feasibility, reach, clearance.
 
     Args:
-        cos_a, sin_a: ``(P, r)`` cos and sin of the absolute angles of the fixed links.
-        dx0, dy0: :math:`x - l_n\cos\varphi`, :math:`y - l_n\sin\varphi` [m] of sample p
-            at ``p * step`` (step 0: one target for all, 1: one each).
-        base_x, base_y: the base [m]; lengths: ``(n,)`` [m]; rho1, rho2: links a and b [m].
-        out_d: ``(2, P)`` receives :math:`d` [m]; out_c: ``(P,)`` :math:`\cos\theta`
-            clipped to [−1, 1]; reach: ``(P,)`` whether :math:`|\cos\theta| \le` ``slack``
-            (an argument, not a global: numba's disk cache would keep a changed global of
-            another module).
+        s: ``(P, r)`` the first r joints [rad]; signs: ``(P,)`` the branch, ±1 (θ's sign).
+        wrist: ``(3, ·)`` :math:`x - l_n\cos\varphi`, :math:`y - l_n\sin\varphi` [m] and
+            φ [rad] of sample p's target in column ``p * step`` (step 0: one target for all).
+        limits: ``(n, 2)`` [rad], read only if has_limits.
+        data, geometry_i, geometry_f, bounds, codes: as :func:`score` (``data`` also holds
+            ρ1, ρ2, the lengths of links a and b [m], and the reach slack on |cos θ| ≤ 1).
+        q: ``(P, n)``, cost, feasible, reachable, clearance: ``(P,)`` receive the results.
     """
-    size, r = cos_a.shape
+    size, r = s.shape
+    base_x = data[D_BASE_X]
+    base_y = data[D_BASE_Y]
+    rho1 = data[D_RHO1]
+    rho2 = data[D_RHO2]
+    reference = bounds[2]
     for p in range(size):
+        # The wrist: P_a = b + sum_k l_k (cos, sin)(alpha_k), summed from the base as
+        # SelfMotion.branch sums it, then d = w - P_a and cos(theta).
+        angle = 0.0
         px = base_x
         py = base_y
         for k in range(r):
-            px = px + lengths[k] * cos_a[p, k]
-            py = py + lengths[k] * sin_a[p, k]
-        dx = dx0[p * step] - px
-        dy = dy0[p * step] - py
+            angle = angle + s[p, k]
+            px = px + data[D_LENGTHS + k] * math.cos(angle)
+            py = py + data[D_LENGTHS + k] * math.sin(angle)
+        dx = wrist[0, p * step] - px
+        dy = wrist[1, p * step] - py
         cos_theta = (dx * dx + dy * dy - rho1 * rho1 - rho2 * rho2) / (2.0 * rho1 * rho2)
-        out_d[0, p] = dx
-        out_d[1, p] = dy
-        out_c[p] = min(max(cos_theta, -1.0), 1.0)
-        reach[p] = abs(cos_theta) <= slack
-
-
-@jit
-def assemble(
-    params, before_a, atan_d, atan_w, theta, phi, step, reference, limits, has_limits, q, alpha
-):
-    r"""Stage 3: joints :math:`q_a = A - \alpha_{a-1}`, :math:`q_b = \theta`-side, :math:`q_c`
-    (closed_form's docstring, ψ = 0 and no inner joints in the default chart), then each joint
-    moved by whole turns to the equivalent nearest ``reference`` (inside ``limits`` if any).
-
-    Args:
-        params: ``(P, r)`` the first r joints [rad]; before_a: ``(P,)`` their sum
-            :math:`\alpha_{a-1}`; atan_d, atan_w: ``(P,)`` the two arctan2 whose difference is
-            A [rad]; theta: ``(P,)`` θ [rad];
-            phi: target orientation [rad] of sample p at ``p * step``; reference: ``(n,)``;
-            limits: ``(n, 2)`` [rad], read only if has_limits.
-        q: ``(P, n)`` receives the configurations [rad], alpha ``(P, m)`` their first m link
-            angles :math:`\alpha_k = \sum_{j \le k} q_j` (summed as ``np.cumsum``).
-    """
-    size, r = params.shape
-    for p in range(size):
-        big_a = atan_d[p] - atan_w[p]
+        reachable[p] = abs(cos_theta) <= data[D_SLACK]
+        theta = signs[p] * math.acos(min(max(cos_theta, -1.0), 1.0))
+        big_a = math.atan2(dy, dx) - math.atan2(
+            rho2 * math.sin(theta), rho1 + rho2 * math.cos(theta)
+        )
+        # The joints (psi = 0, no inner joints in the default chart), then continuous.
         alpha_a = big_a - 0.0
-        alpha_b = big_a + theta[p] - 0.0
+        alpha_b = big_a + theta - 0.0
         for j in range(r):
-            q[p, j] = params[p, j]
-        q[p, r] = alpha_a - before_a[p]
+            q[p, j] = s[p, j]
+        q[p, r] = alpha_a - angle
         q[p, r + 1] = alpha_b - alpha_a - 0.0
-        q[p, r + 2] = phi[p * step] - alpha_b - 0.0
-        _continuous_row(q, p, reference, limits, has_limits, alpha)
+        q[p, r + 2] = wrist[2, p * step] - alpha_b - 0.0
+        _continuous_row(q, p, reference, limits, has_limits)
+    score(q, reachable, data, geometry_i, geometry_f, bounds, codes, cost, feasible, clearance)
 
 
 @jit
-def continuous(q, reference, limits, has_limits, alpha):
-    """Stage 3 for configurations of any chart ``q`` ``(P, n)`` [rad], in place: each joint
-    moved by whole turns to the equivalent nearest ``reference``; ``alpha`` as in
-    :func:`assemble`."""
+def continuous(q, reference, limits, has_limits):
+    """Configurations of any chart ``q`` ``(P, n)`` [rad], in place: each joint moved by whole
+    turns to the equivalent nearest ``reference`` (inside ``limits`` if has_limits)."""
     for p in range(q.shape[0]):
-        _continuous_row(q, p, reference, limits, has_limits, alpha)
+        _continuous_row(q, p, reference, limits, has_limits)
 
 
 @jit
-def _continuous_row(q, p, reference, limits, has_limits, alpha):
-    """make_continuous for row p of q, and the first link angles of the result."""
+def _continuous_row(q, p, reference, limits, has_limits):
+    """make_continuous for row p of q."""
     for j in range(q.shape[1]):
         diff = q[p, j] - reference[j]
         nearest = reference[j] + (diff - TWO_PI * np.rint(diff / TWO_PI))
@@ -126,75 +138,49 @@ def _continuous_row(q, p, reference, limits, has_limits, alpha):
                         chosen, best, found = option, distance, True
             nearest = chosen
         q[p, j] = nearest
-        if j < alpha.shape[1]:
-            alpha[p, j] = nearest if j == 0 else alpha[p, j - 1] + nearest
 
 
 @jit
-def score(q, cos_q, sin_q, reachable, data, links, bounds, codes, cost, feasible, clearance):
-    r"""Stage 4: smallest clearance, feasibility and step cost of configurations.
+def score(q, reachable, data, geometry_i, geometry_f, bounds, codes, cost, feasible, clearance):
+    r"""Smallest clearance, feasibility and step cost of configurations.
 
-    Joints :math:`p_k = b + \sum_{m<k} l_m (\cos\alpha_m, \sin\alpha_m)`; a control point at
-    fraction s of link L is :math:`p_{L-1} + s(p_L - p_{L-1})`, its clearance
-    :math:`\|p - c\| - \rho`; a clearance link's is the distance from c to the closest point
-    of its segment, minus ρ (:mod:`redres.planar.obstacles`). The cost is
-    :math:`\|q - q^{ref}\|_p` plus ``TIE_WEIGHT`` times the tie-break norm, ∞ if infeasible.
+    The clearances are :func:`~redres.planar.geometry_kernel.clearances` (every control point
+    and clearance link from every disc). The cost is :math:`\|q - q^{ref}\|_p` plus
+    ``TIE_WEIGHT`` times the tie-break norm, ∞ if infeasible.
 
     Args:
-        q: ``(P, n)`` [rad]; cos_q, sin_q: ``(P, m)`` of the first m link angles
-            :math:`\alpha` (m: the farthest link a clearance needs).
-        reachable: ``(P,)`` whether the wrist is reachable.
-        data: ``[base_x, base_y, d0, tie_weight, l_1..l_n, (link, s) per control point,
-            (c_x, c_y, ρ) per obstacle]``.
-        links: ``(k_l,)`` clearance links (from 1); codes: ``[n_points, n_obstacles, norm
-            (1, 2, 0 = ∞), tie (0 none, 1 redundant joints, 2 euclidean), r]``.
+        q: ``(P, n)`` [rad]; reachable: ``(P,)`` whether the wrist is reachable.
+        data: ``[base_x, base_y, d0, tie_weight, rho1, rho2, slack, l_1..l_n]`` (``D_*``).
+        geometry_i: ``[k, L, point links (k), clearance links (L)]`` (links from 1);
+            geometry_f: ``[point fractions (k), disc centres (2 o), radii (o)]``, o from
+            ``codes``.
         bounds: ``(3, n)`` lower and upper bounds and the reference [rad].
+        codes: ``[norm (1, 2, 0 = ∞), tie (0 none, 1 redundant joints, 2 euclidean), r,
+            links used (the farthest link a clearance needs), o]``.
         cost, feasible, clearance: ``(P,)`` receive the cost [rad], feasibility and smallest
             clearance [m].
     """
     size, n = q.shape
     lower, upper, reference = bounds[0], bounds[1], bounds[2]
-    n_points, n_obstacles, norm, tie, r = codes[0], codes[1], codes[2], codes[3], codes[4]
-    base_x, base_y, d0, tie_weight = data[0], data[1], data[2], data[3]
-    lengths = data[4 : 4 + n]
-    points = data[4 + n : 4 + n + 2 * n_points]
-    circles = data[4 + n + 2 * n_points :]
-    joints = np.empty((cos_q.shape[1] + 1, 2))
+    norm, tie, r, used, obstacles = codes[0], codes[1], codes[2], codes[3], codes[4]
+    d0, tie_weight = data[D_D0], data[D_TIE_WEIGHT]
+    lengths = data[D_LENGTHS:]
+    k, links = geometry_i[0], geometry_i[1]
+    point_links = geometry_i[2 : 2 + k]
+    clearance_links = geometry_i[2 + k : 2 + k + links]
+    fractions = geometry_f[:k]
+    centers = geometry_f[k : k + 2 * obstacles]
+    radii = geometry_f[k + 2 * obstacles : k + 3 * obstacles]
+    xs = np.empty(used + 1)
+    ys = np.empty(used + 1)
+    pairs = np.empty((k + links) * obstacles)
     for p in range(size):
-        # Joint positions: cumulative sums of the link vectors, then the base added.
-        sx = 0.0
-        sy = 0.0
-        joints[0, 0] = base_x
-        joints[0, 1] = base_y
-        for k in range(cos_q.shape[1]):
-            ex = lengths[k] * cos_q[p, k]
-            ey = lengths[k] * sin_q[p, k]
-            sx = ex if k == 0 else sx + ex
-            sy = ey if k == 0 else sy + ey
-            joints[k + 1, 0] = sx + base_x
-            joints[k + 1, 1] = sy + base_y
+        joint_positions(q[p], lengths, data[D_BASE_X], data[D_BASE_Y], used, xs, ys)
         smallest = np.inf
-        if n_obstacles:
-            for m in range(n_points):
-                link = int(points[2 * m])
-                s = points[2 * m + 1]
-                x0, y0 = joints[link - 1, 0], joints[link - 1, 1]
-                x = x0 + s * (joints[link, 0] - x0)
-                y = y0 + s * (joints[link, 1] - y0)
-                for o in range(n_obstacles):
-                    ox, oy = x - circles[3 * o], y - circles[3 * o + 1]
-                    smallest = min(smallest, np.sqrt(ox * ox + oy * oy) - circles[3 * o + 2])
-            for link in links:
-                ax, ay = joints[link - 1, 0], joints[link - 1, 1]
-                abx, aby = joints[link, 0] - ax, joints[link, 1] - ay
-                length2 = abx * abx + aby * aby
-                for o in range(n_obstacles):
-                    acx, acy = circles[3 * o] - ax, circles[3 * o + 1] - ay
-                    t = (acx * abx + acy * aby) / (length2 if length2 > 0 else 1.0)
-                    t = min(max(t, 0.0), 1.0)
-                    ox = ax + t * abx - circles[3 * o]
-                    oy = ay + t * aby - circles[3 * o + 1]
-                    smallest = min(smallest, np.sqrt(ox * ox + oy * oy) - circles[3 * o + 2])
+        for i in range(
+            clearances(xs, ys, point_links, fractions, clearance_links, centers, radii, pairs)
+        ):
+            smallest = min(smallest, pairs[i])
         inside = True
         total = 0.0
         squares = 0.0
@@ -221,8 +207,108 @@ def score(q, cos_q, sin_q, reachable, data, links, bounds, codes, cost, feasible
         clearance[p] = smallest
 
 
+@jit
+def keep_best(trial, found, stands_for, x, best, kept):
+    """One zoom level's choice (:func:`~.zoom.zoom_minimize`), in place: bracket i moves to
+    its best point (the first minimum, or the first NaN, as ``np.argmin``) if that beats
+    ``best[i]``."""
+    for i in range(found.shape[0]):
+        pick = 0
+        value = found[i, 0]
+        if not np.isnan(value):
+            for k in range(1, found.shape[1]):
+                if np.isnan(found[i, k]):
+                    pick, value = k, found[i, k]
+                    break
+                if found[i, k] < value:
+                    pick, value = k, found[i, k]
+        if value < best[i]:
+            x[i] = trial[i, pick]
+            best[i] = value
+            kept[i, :] = stands_for[i, pick, :]
+
+
+@jit
+def zoom(
+    x,
+    best,
+    kept,
+    sides,
+    h,
+    tolerance,
+    grid,
+    wrist,
+    limits,
+    has_limits,
+    data,
+    geometry_i,
+    geometry_f,
+    bounds,
+    codes,
+    counts,
+):
+    """:func:`~.zoom.zoom_minimize` of brackets ``x ± h`` of the default chart's r = 1 joint,
+    bracket i on the branch ``sides[i]`` (±1), one target (``wrist`` ``(3, 1)``): every
+    level's :func:`sample` and :func:`keep_best` in one call. ``x``, ``best``, ``kept``
+    ``(b, n)`` are updated in place; ``counts`` receives the evaluations and the levels."""
+    b = x.shape[0]
+    points = grid.shape[0]
+    n = kept.shape[1]
+    size = b * points
+    trial = np.empty((b, points))
+    s = np.empty((size, 1))
+    signs = np.empty(size)
+    for i in range(b):
+        for k in range(points):
+            signs[i * points + k] = sides[i]
+    q = np.empty((size, n))
+    cost = np.empty(size)
+    feasible = np.empty(size, dtype=np.bool_)
+    reachable = np.empty(size, dtype=np.bool_)
+    clearance = np.empty(size)
+    evaluations = 0
+    levels = 0
+    while h > tolerance and b > 0:
+        for i in range(b):
+            for k in range(points):
+                trial[i, k] = x[i] + h * grid[k]
+                s[i * points + k, 0] = trial[i, k]
+        sample(
+            s,
+            signs,
+            wrist,
+            0,
+            limits,
+            has_limits,
+            data,
+            geometry_i,
+            geometry_f,
+            bounds,
+            codes,
+            q,
+            cost,
+            feasible,
+            reachable,
+            clearance,
+        )
+        evaluations += size
+        keep_best(trial, cost.reshape((b, points)), q.reshape((b, points, n)), x, best, kept)
+        h *= 2.0 / (points - 1)
+        levels += 1
+    counts[0] = evaluations
+    counts[1] = levels
+
+
 # Where they were compiled ahead of time (:mod:`.aot`), the module's functions replace these.
-JIT_KERNELS = {"wrist_cosine": wrist_cosine, "assemble": assemble, "score": score}
-wrist_cosine = exported("wrist_cosine", wrist_cosine)
-assemble = exported("assemble", assemble)
+JIT_KERNELS = {
+    "sample": sample,
+    "continuous": continuous,
+    "score": score,
+    "keep_best": keep_best,
+    "zoom": zoom,
+}
+sample = exported("sample", sample)
+continuous = exported("continuous", continuous)
 score = exported("score", score)
+keep_best = exported("keep_best", keep_best)
+zoom = exported("zoom", zoom)

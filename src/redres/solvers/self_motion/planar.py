@@ -47,7 +47,6 @@ from redres.planar.self_motion import SelfMotion
 from redres.solvers.self_motion.options import SelfMotionOptions
 from redres.solvers.self_motion.samples import PoseSampler, infeasible_outcome
 from redres.solvers.self_motion.vertex import vertex_descent
-from redres.solvers.self_motion.zoom import zoom_minimize
 
 
 def scan_grid(
@@ -129,13 +128,12 @@ class SelfMotionStepSolver:
             return infeasible_outcome(sampler, samples, evaluations)
         k, branch = grid_local_minima(samples.cost, periodic and window >= np.pi, opts.candidates)
 
-        cost = sampler.branch_cost(branch)
         spacing = (hi - lo) / (opts.samples - 1) if not periodic else TWO_PI / opts.samples
-        _, value, q, count, levels = zoom_minimize(
-            cost,
+        _, value, q, count, levels = sampler.zoom(
             near[k],
             samples.cost[k, branch],
             samples.q[k, branch],
+            branch,
             spacing,
             opts.tolerance,
             opts.zoom_points,

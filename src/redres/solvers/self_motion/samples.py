@@ -32,7 +32,7 @@ from redres.planar.problem import PlanarProblem
 from redres.planar.self_motion import SelfMotion, make_continuous
 from redres.solvers.self_motion import fast_samples
 from redres.solvers.self_motion import options as _options
-from redres.solvers.self_motion.zoom import CostFn
+from redres.solvers.self_motion.zoom import zoom_minimize
 
 TieBreak = _options.TieBreak
 """Secondary cost among configurations of equal step cost.
@@ -130,24 +130,30 @@ class PoseSampler:
         q, reachable = self.motion.branch(self.target, params, sign)
         return self._evaluate(q, reachable)
 
-    def branch_cost(self, branch: np.ndarray) -> CostFn:
-        """The zoom's cost (:data:`~.zoom.CostFn`) of r = 1 brackets, bracket i on elbow branch
-        ``branch[i]``: costs and configurations of ``x`` ``(b, P)`` (the same numbers as
-        :meth:`one_branch`; with the compiled kernels, without its broadcasting)."""
+    def zoom(
+        self,
+        centers: FloatArray,
+        values: FloatArray,
+        payload: FloatArray,
+        branch: np.ndarray,
+        half_width: float,
+        tolerance: float,
+        points: int,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
+        """:func:`~.zoom.zoom_minimize` of r = 1 brackets ``centers ± half_width``, bracket i on
+        elbow branch ``branch[i]`` (0 or 1), its cost :meth:`one_branch`'s; ``payload`` holds
+        the configurations ``(b, n)``. With the compiled kernels, every level in one call
+        (:func:`~.fast_samples.zoom`): the same numbers."""
         packed = self._packed
-        if packed is None or packed.wrist.ndim != 1:
+        if packed is not None and packed.wrist.ndim == 1:
+            found = (centers, values, payload, branch, half_width, tolerance, points)
+            return fast_samples.zoom(packed, *found)
 
-            def cost(x: FloatArray, rows: np.ndarray) -> tuple[FloatArray, FloatArray]:
-                found = self.one_branch(x[..., None], branch[rows][:, None])
-                return found.cost, found.q
+        def cost(x: FloatArray, rows: np.ndarray) -> tuple[FloatArray, FloatArray]:
+            found = self.one_branch(x[..., None], branch[rows][:, None])
+            return found.cost, found.q
 
-            return cost
-        sides = 1.0 - 2.0 * np.asarray(branch, dtype=float)
-
-        def compiled(x: FloatArray, rows: np.ndarray) -> tuple[FloatArray, FloatArray]:
-            return fast_samples.evaluate_rows(packed, x, np.repeat(sides[rows], x.shape[1]))
-
-        return compiled
+        return zoom_minimize(cost, centers, values, payload, half_width, tolerance, points)
 
     @cached_property
     def _constants(self) -> tuple[fast_samples.PackedProblem, FloatArray] | None:

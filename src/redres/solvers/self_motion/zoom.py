@@ -21,9 +21,8 @@ from collections.abc import Callable
 import numpy as np
 
 from redres.core.compiled import COMPILED as HAVE_NUMBA
-from redres.core.compiled import jit
 from redres.core.robot import FloatArray
-from redres.solvers.self_motion.aot import exported
+from redres.solvers.self_motion.kernel import keep_best
 
 CostFn = Callable[[FloatArray, np.ndarray], tuple[FloatArray, FloatArray]]
 """``cost(x, rows)`` for points ``x`` ``(b, P)`` of brackets ``rows`` ``(b,)``: their costs
@@ -92,35 +91,3 @@ def _unit_grid(points: int) -> FloatArray:
     grid = np.linspace(-1.0, 1.0, points)
     grid.flags.writeable = False
     return grid
-
-
-@jit
-def keep_best(
-    trial: FloatArray,
-    found: FloatArray,
-    stands_for: FloatArray,
-    x: FloatArray,
-    best: FloatArray,
-    kept: FloatArray,
-) -> None:
-    """One level's choice, in place: bracket i moves to its best point (the first minimum,
-    or the first NaN, as ``np.argmin``) if that beats ``best[i]``."""
-    for i in range(found.shape[0]):
-        pick = 0
-        value = found[i, 0]
-        if not np.isnan(value):
-            for k in range(1, found.shape[1]):
-                if np.isnan(found[i, k]):
-                    pick, value = k, found[i, k]
-                    break
-                if found[i, k] < value:
-                    pick, value = k, found[i, k]
-        if value < best[i]:
-            x[i] = trial[i, pick]
-            best[i] = value
-            kept[i, :] = stands_for[i, pick, :]
-
-
-# Where it was compiled ahead of time (:mod:`.aot`), the module's function replaces this one.
-JIT_KERNELS = {"keep_best": keep_best}
-keep_best = exported("keep_best", keep_best)
