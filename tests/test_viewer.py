@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from redres.planar.clearance_report import link_clearances, whole_link_clearance
 from redres.plots.data import load_geometry
-from redres.plots.link_clearance import link_clearances, whole_link_clearance
 from redres.runner import run_scenario
 from redres.scenario.file import builtin_text, parse_scenario
 from redres.viewer import viewer_html, write_viewer
@@ -328,6 +328,11 @@ class Square:
     def __init__(self, center: tuple[float, float], half: float) -> None:
         self.c, self.h = np.array(center), half
 
+    @property
+    def vertices(self) -> np.ndarray:
+        """The corners, counter-clockwise (the verifier's polygon distance reads them)."""
+        return self.outline()[:4]
+
     def outline(self, offset: float = 0.0) -> np.ndarray:
         h = self.h + offset  # (the true grown square has rounded corners; enough here)
         return self.c + np.array([[-h, -h], [h, -h], [h, h], [-h, h], [-h, -h]])
@@ -351,10 +356,12 @@ def test_a_polygon_obstacle_is_an_extruded_outline_and_counts_for_the_links(
     square = Square((0.2, 0.0), 0.03)
     scenario = dataclasses.replace(geo.scenario, obstacles=(square,))
     joints = geo.joints
-    np.testing.assert_allclose(
-        link_clearances(joints, (square,)),
-        np.stack([square.segment_clearance(joints[:, k], joints[:, k + 1]) for k in range(4)], 1),
-    )
+    sampled = [square.segment_clearance(joints[:, k], joints[:, k + 1]) for k in range(4)]
+    exact = link_clearances(joints, (square,))
+    # The stand-in's sampling says 0 where a link enters the square; the verifier's distance
+    # is signed there (minus the depth).
+    assert np.any(exact < 0.0) and np.any(exact > 0.0)
+    np.testing.assert_allclose(np.maximum(exact, 0.0), np.stack(sampled, 1), atol=1e-4)
     parts = planar_parts(dataclasses.replace(geo, scenario=scenario))
     (body,) = [p for p in parts if p["group"] == "obstacle"]
     (shell,) = [p for p in parts if p["group"] == "shell"]

@@ -11,9 +11,10 @@ occurs, and says what was constrained:
 * the whole-link minimum :math:`\min_i \min_{L, o} d(\overline{J_{L-1} J_L}, c_o) - r_o` over
   every link segment of the arm, constrained or not.
 
-Computed from the trajectory and the scenario alone, with kinematics and disc distances
-written out here (cumulative joint angles), like the verifier: nothing comes from a solver. An
-obstacle of another shape (no ``center`` and ``radius``) is asked for its own clearance.
+Computed from the trajectory and the scenario alone, with the kinematics written out here
+(cumulative joint angles) and the verifier's distance of each obstacle shape
+(:data:`~redres.planar.verify_shapes.DISTANCES`): nothing comes from a solver or the model.
+:func:`whole_link_clearance` gives the pictures the same whole-link figure per pose.
 
 :func:`clearance_pair_names` names the entries of a planar problem's
 :meth:`~redres.core.problem.Problem.clearances` vector, so an unmet pose can say which pair binds
@@ -22,11 +23,13 @@ obstacle of another shape (no ``center`` and ``radius``) is asked for its own cl
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from redres.planar.verify_shapes import DISTANCES
 from redres.scenario.model import Scenario
 
 
@@ -93,14 +96,6 @@ def _joints(scenario: Scenario, trajectory: np.ndarray) -> np.ndarray:
     return np.concatenate([start, base + np.cumsum(steps, axis=1)], axis=1)
 
 
-def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Distance from ``c`` ``(2,)`` to segments ``[a, b]`` ``(..., 2)`` [m]."""
-    ab = b - a
-    length2 = np.sum(ab * ab, axis=-1)
-    t = np.clip(np.sum((c - a) * ab, axis=-1) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
-    return np.hypot(*np.moveaxis(a + t[..., None] * ab - c, -1, 0))
-
-
 def _closest(values: np.ndarray, parts: list[str], obstacles: list[str]) -> Closest | None:
     """The smallest of ``values`` ``(poses, parts, obstacles)``."""
     if values.size == 0:
@@ -110,20 +105,42 @@ def _closest(values: np.ndarray, parts: list[str], obstacles: list[str]) -> Clos
 
 
 def _point_clearance(points: np.ndarray, obstacle: Any) -> np.ndarray:
-    """Clearance [m] of points ``(..., 2)`` from a disc, written out here; another shape
-    (no ``center`` and ``radius``) answers with its own ``point_clearance``."""
-    if hasattr(obstacle, "center") and hasattr(obstacle, "radius"):
-        c = np.asarray(obstacle.center, dtype=float)
-        return np.hypot(points[..., 0] - c[0], points[..., 1] - c[1]) - float(obstacle.radius)
-    return np.asarray(obstacle.point_clearance(points), dtype=float)
+    """Clearance [m] of points ``(..., 2)`` from an obstacle, by the verifier's distance of
+    its shape (:data:`~redres.planar.verify_shapes.DISTANCES`)."""
+    distance = DISTANCES[obstacle.kind][0]
+    flat = np.asarray(points, dtype=float).reshape(-1, 2).tolist()
+    values = [distance((x, y), obstacle) for x, y in flat]
+    return np.array(values, dtype=float).reshape(np.shape(points)[:-1])
 
 
 def _segment_clearance(a: np.ndarray, b: np.ndarray, obstacle: Any) -> np.ndarray:
-    """Clearance [m] of segments ``[a, b]`` from a disc (or another shape's own)."""
-    if hasattr(obstacle, "center") and hasattr(obstacle, "radius"):
-        c = np.asarray(obstacle.center, dtype=float)
-        return _segment_distance(a, b, c) - float(obstacle.radius)
-    return np.asarray(obstacle.segment_clearance(a, b), dtype=float)
+    """Clearance [m] of segments ``[a, b]`` ``(..., 2)`` from an obstacle (as
+    :func:`_point_clearance`, the verifier's segment distance)."""
+    distance = DISTANCES[obstacle.kind][1]
+    starts = np.asarray(a, dtype=float).reshape(-1, 2).tolist()
+    ends = np.asarray(b, dtype=float).reshape(-1, 2).tolist()
+    values = [distance(tuple(p), tuple(q), obstacle) for p, q in zip(starts, ends, strict=True)]
+    return np.array(values, dtype=float).reshape(np.shape(a)[:-1])
+
+
+def link_clearances(joints: np.ndarray, obstacles: Sequence[Any]) -> np.ndarray:
+    """Clearance [m] of every link from its nearest obstacle, ``(k, n)``, from the joint
+    positions ``(k, n + 1, 2)`` [m] (base, joints, tool tip); ``inf`` without obstacles."""
+    a, b = joints[:, :-1, :], joints[:, 1:, :]
+    best = np.full(a.shape[:2], np.inf)
+    for obstacle in obstacles:
+        best = np.minimum(best, _segment_clearance(a, b, obstacle))
+    return best
+
+
+def whole_link_clearance(joints: np.ndarray, obstacles: Sequence[Any]) -> np.ndarray:
+    """The smallest clearance [m] of any link of each pose, ``(k,)`` (see
+    :func:`link_clearances`): what a run that keeps only control points d0 away says nothing
+    about, since a link can cross an obstacle's d0 ring between two control points."""
+    per_link = link_clearances(joints, obstacles)
+    if per_link.shape[1] == 0:
+        return np.full(joints.shape[0], np.inf)
+    return np.asarray(np.min(per_link, axis=1), dtype=float)
 
 
 def clearance_figures(

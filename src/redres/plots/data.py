@@ -80,11 +80,11 @@ class RunGeometry:
     @functools.cached_property
     def link_clearance(self) -> FloatArray | None:
         """``(k + 1,)`` smallest clearance of the whole links of a planar arm [m], whatever the
-        run constrained (:mod:`redres.plots.link_clearance`); ``None`` for a spatial arm or
-        without obstacles."""
+        run constrained (:func:`redres.planar.clearance_report.whole_link_clearance`); ``None``
+        for a spatial arm or without obstacles."""
         if self.joints.shape[-1] != 2 or not self.scenario.obstacles:
             return None
-        from redres.plots.link_clearance import whole_link_clearance
+        from redres.planar.clearance_report import whole_link_clearance
 
         return whole_link_clearance(self.joints, cast(PlanarScenario, self.scenario).obstacles)
 
