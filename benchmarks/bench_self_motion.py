@@ -1,13 +1,15 @@
-"""Wall time of ``self_motion`` and ``dynamic_programming`` on ``paper-circle``, one core.
+"""Time of ``self_motion`` and ``dynamic_programming`` on ``paper-circle``, one core.
 
-Plain Python (no pytest, no asserts): prints the machine, then for each method the median and
-range of the wall time of whole runs through ``redres.resolve`` (problem built once), the
-total joint motion and the success flag. ``dynamic_programming`` is timed as shipped (with its
-half-resolution convergence check) and without that check.
+Plain Python (no pytest, no asserts): prints the machine and its load, then for each method
+the median and range of the wall time of warm whole runs through ``redres.resolve`` (problem
+built once, one run before the timed ones), the median CPU time (``time.process_time``: what
+a shared machine's load inflates least), the total joint motion and the success flag.
+``dynamic_programming`` is timed as shipped (with its half-resolution convergence check) and
+without that check.
 
     python benchmarks/bench_self_motion.py [--repeats 7]
 
-Targets: self_motion <= 50 ms, dynamic_programming <= 2 s.
+Targets: self_motion <= 20 ms CPU warm, dynamic_programming <= 2 s.
 """
 
 from __future__ import annotations
@@ -44,18 +46,20 @@ def machine() -> str:
 
 
 def bench(problem: redres.Problem, method: str, options: dict[str, Any], repeats: int) -> str:
-    times, totals, ok = [], set(), True
+    times, cpu, totals, ok = [], [], set(), True
     redres.resolve(problem, method, options)  # warm-up: imports, caches
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = redres.resolve(problem, method, options)
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
         totals.add(round(result.total_displacement_l1, 9))
         ok &= result.success
     label = method + (f" {options}" if options else "")
     return (
         f"{label:55s} median {statistics.median(times) * 1e3:8.1f} ms "
-        f"(min {min(times) * 1e3:7.1f}, max {max(times) * 1e3:7.1f}, {repeats} runs)  "
+        f"(min {min(times) * 1e3:7.1f}, max {max(times) * 1e3:7.1f}, {repeats} runs), "
+        f"CPU median {statistics.median(cpu) * 1e3:8.1f} ms  "
         f"total {', '.join(f'{t:.6f}' for t in sorted(totals))} rad  success {ok}"
     )
 

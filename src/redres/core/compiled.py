@@ -87,3 +87,10 @@ def compile_now(function: Callable[..., Any]) -> Callable[..., Any]:
     import numba
 
     return numba.njit(cache=True)(function)
+
+
+def interpreted(kernel: Callable[..., Any]) -> Callable[..., Any]:
+    """The plain Python function of a :func:`jit` kernel, which never compiles (for callers
+    on Python floats, where a compiled call would cost more than the loop, or import numba
+    where nothing else needs it). Only for kernels that call no other kernel."""
+    return getattr(kernel, "py_func", kernel)

@@ -215,7 +215,15 @@ def clearance_summary(scenario: Scenario, trajectory: np.ndarray) -> dict[str, A
 
 def clearance_pair_names(problem: Any) -> list[str]:
     """A name per entry of a planar problem's ``clearances(q)``: ``control point 1 (link 2
-    at 0.5) and obstacles[0]``, ...: control points by obstacle, then links by obstacle."""
+    at 0.5) and obstacles[0]``, ...: control points by obstacle, then links by obstacle;
+    remembered on the (frozen) problem, whose every pose record asks for them."""
+    memo: dict[str, list[str]] = problem.__dict__.setdefault("_clearance_pair_names", {})
+    if "names" not in memo:
+        memo["names"] = _pair_names(problem)
+    return list(memo["names"])
+
+
+def _pair_names(problem: Any) -> list[str]:
     obstacles = [obstacle_label(j, o) for j, o in enumerate(problem.obstacles)]
     names: list[str] = []
     for k, (link, fraction) in enumerate(np.asarray(problem.control_points).reshape(-1, 2)):

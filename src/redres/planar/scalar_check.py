@@ -1,14 +1,16 @@
-r"""One planar configuration's pose errors and clearances through the compiled geometry kernel.
+r"""One planar configuration's pose errors and clearances in Python floats.
 
 :meth:`redres.core.problem.Problem.check` is asked about one configuration at a time by every
 sequential method (each pose's record) and by the scalar solvers; for 4 joints its NumPy path
 is some forty calls on arrays of a few elements, ~20 µs of call overhead for ~100 flops. Here
-the joints and clearances come from :mod:`redres.planar.geometry_kernel` (the formulas of
-:class:`~redres.planar.robot.PlanarRobot` and :mod:`redres.planar.obstacles`, with the same
-operations in the same order: sums run left to right as NumPy sums an axis shorter than 8),
-compiled by numba, and the pose errors from Python floats (Python's float ``%`` is NumPy's
-``remainder``). The numbers are the NumPy path's to the last bit where NumPy's ``cos`` and
-``sin`` are libm's (tested; see the kernel's docstring). Without numba the NumPy path runs.
+the joints and clearances come from the planar geometry kernel
+(:mod:`redres.planar.geometry_kernel`: the formulas of :class:`~redres.planar.robot.PlanarRobot`
+and :mod:`redres.planar.obstacles` with the same operations in the same order, sums left to
+right as NumPy sums an axis shorter than 8), run interpreted on Python floats: one
+configuration is too little work to pay for a compiled call, and a run that needs no compiled
+kernel never imports numba for its records. Python's float ``%`` is NumPy's ``remainder``. The
+numbers are the NumPy path's to the last bit where NumPy's ``cos`` and ``sin`` are libm's
+(tested; see the kernel's docstring).
 """
 
 from __future__ import annotations
@@ -19,13 +21,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from redres.core.angles import TWO_PI
-from redres.core.compiled import COMPILED
+from redres.core.compiled import interpreted
 from redres.core.robot import FloatArray
-from redres.planar.geometry_kernel import clearances, joint_positions
+from redres.planar import geometry_kernel
 from redres.planar.robot import PlanarRobot
 
 if TYPE_CHECKING:
     from redres.planar.problem import PlanarProblem
+
+_joint_positions = interpreted(geometry_kernel.joint_positions)
+_point_clearance = interpreted(geometry_kernel.point_clearance)
+_link_clearance = interpreted(geometry_kernel.link_clearance)
 
 MAX_JOINTS = 7
 """NumPy sums an axis shorter than 8 left to right (pairwise beyond), as scalar loops do:
@@ -36,8 +42,7 @@ def applies(problem: PlanarProblem, q: FloatArray) -> bool:
     """Whether :func:`check_one` gives the NumPy path's numbers for ``q``."""
     robot = problem.robot
     return (
-        COMPILED
-        and type(robot) is PlanarRobot  # a subclass may change the kinematics these formulas copy
+        type(robot) is PlanarRobot  # a subclass may change the kinematics these formulas copy
         and problem.packed_circles() is not None  # the formulas below are a circle's
         and isinstance(q, np.ndarray)
         and q.ndim == 1
@@ -54,29 +59,41 @@ def check_one(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Task errors ``(2,)``, clearances ``(c,)`` and constraints ``(3 + c,)`` of one
     configuration ``q`` ``(n,)`` [rad] (see :meth:`~redres.planar.problem.PlanarProblem.check`)."""
-    geometry = _geometry(problem)
-    n = q.size
-    xs, ys = np.empty(n + 1), np.empty(n + 1)
-    angle = joint_positions(q, *geometry[:3], n, xs, ys)
-    clearance = np.empty(geometry[-1])
-    clearances(xs, ys, *geometry[3:-1], clearance)
+    lengths, base_x, base_y, points, links, circles = _geometry(problem)
+    n = len(lengths)
+    xs, ys = [0.0] * (n + 1), [0.0] * (n + 1)
+    angle = _joint_positions(q.tolist(), lengths, base_x, base_y, n, xs, ys)
+    clearances = [
+        _point_clearance(xs, ys, link, fraction, cx, cy, radius)
+        for link, fraction in points
+        for cx, cy, radius in circles
+    ]
+    clearances += [
+        _link_clearance(xs, ys, link, cx, cy, radius)
+        for link in links
+        for cx, cy, radius in circles
+    ]
     # Pose errors |x - x_d|, |y - y_d|, |wrap(φ - φ_d)| (Problem.pose_errors).
     x_d, y_d, phi_d = np.asarray(target, dtype=float).tolist()
-    dphi = float(angle) - phi_d
+    dphi = angle - phi_d
     pose = [
-        abs(float(xs[n]) - x_d),
-        abs(float(ys[n]) - y_d),
+        abs(xs[n] - x_d),
+        abs(ys[n] - y_d),
         abs(dphi - TWO_PI * round(dphi / TWO_PI)),  # wrap_to_pi's operations, as scalars
     ]
-    constraints = np.empty(3 + clearance.size)
-    constraints[:3] = np.subtract(pose, problem.tolerance)
-    constraints[3:] = problem.min_distance - clearance
-    return np.array([max(pose[0], pose[1]), pose[2]]), clearance, constraints
+    tolerance = problem.tolerance.tolist()
+    constraints = [e - tol for e, tol in zip(pose, tolerance, strict=True)]
+    constraints += [problem.min_distance - c for c in clearances]
+    return (
+        np.array([max(pose[0], pose[1]), pose[2]]),
+        np.array(clearances, dtype=float),
+        np.array(constraints, dtype=float),
+    )
 
 
 def _geometry(problem: PlanarProblem) -> tuple[Any, ...]:
-    """The kernel's arguments for ``problem``: lengths, base x, y, control-point links and
-    fractions, clearance links, disc centres ``(2 o,)`` and radii, and the number of pairs;
+    """The kernel's arguments for ``problem`` as Python numbers: lengths, base x and y,
+    control points ``(link, fraction)``, clearance links and discs ``(x, y, radius)``;
     remembered on the (frozen) problem, which is asked for every pose's record."""
     memo: dict[str, tuple[Any, ...]] = problem.__dict__.setdefault("_scalar_check_memo", {})
     if "geometry" not in memo:
@@ -84,17 +101,13 @@ def _geometry(problem: PlanarProblem) -> tuple[Any, ...]:
         assert isinstance(robot, PlanarRobot)  # applies() checked it
         circles = problem.packed_circles()
         assert circles is not None  # applies() checked it
-        points = np.asarray(problem.control_points, dtype=float).reshape(-1, 2)
-        links = np.array(problem.clearance_links, dtype=np.int64)
+        centers, radii = circles
         memo["geometry"] = (
-            np.array(robot.link_lengths, dtype=float),
+            robot.link_lengths.tolist(),
             float(robot.base[0]),
             float(robot.base[1]),
-            points[:, 0].astype(np.int64),
-            np.ascontiguousarray(points[:, 1]),
-            links,
-            np.ascontiguousarray(circles[0], dtype=float).ravel(),
-            np.ascontiguousarray(circles[1], dtype=float),
-            (points.shape[0] + links.size) * circles[1].size,
+            [(int(link), float(s)) for link, s in np.reshape(problem.control_points, (-1, 2))],
+            [int(link) for link in problem.clearance_links],
+            [(float(x), float(y), float(r)) for (x, y), r in zip(centers, radii, strict=True)],
         )
     return memo["geometry"]
