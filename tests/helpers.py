@@ -2,9 +2,35 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
+import math
+
+import numpy as np
+import pytest
 
 from redres.scenario.file import builtin_text
+
+
+@functools.cache
+def numpy_trig_is_libm() -> bool:
+    """Whether NumPy's cos, sin, arccos and arctan2 give libm's bits here, on seeded random
+    arguments (they do unless NumPy dispatches them to AVX-512 code): only then do the compiled
+    kernels, which call libm, give the NumPy paths' bits."""
+    rng = np.random.default_rng(0)
+    x, c, y = rng.uniform(-20, 20, 4000), rng.uniform(-1, 1, 4000), rng.uniform(-3, 3, 4000)
+    return (
+        np.cos(x).tolist() == [math.cos(v) for v in x]
+        and np.sin(x).tolist() == [math.sin(v) for v in x]
+        and np.arccos(c).tolist() == [math.acos(v) for v in c]
+        and np.arctan2(y, c).tolist() == [math.atan2(a, b) for a, b in zip(y, c, strict=True)]
+    )
+
+
+needs_libm_trig = pytest.mark.skipif(
+    not numpy_trig_is_libm(), reason="NumPy's SIMD trig differs from libm's in the last bit here"
+)
+"""For tests that hold a compiled kernel to the NumPy path's bits."""
 
 
 def paper_text(steps: int = 120, options: str = "", extra: str = "") -> str:

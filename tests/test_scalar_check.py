@@ -9,7 +9,7 @@ import pytest
 
 import redres
 from redres.planar import scalar_check
-from tests.helpers import paper_text
+from tests.helpers import needs_libm_trig, paper_text
 
 
 def problems() -> list[redres.Problem]:
@@ -25,6 +25,7 @@ def problems() -> list[redres.Problem]:
     return [paper, links, bare, dataclasses.replace(links, robot=seven)]
 
 
+@needs_libm_trig
 def test_scalar_check_gives_the_numpy_paths_bits(monkeypatch) -> None:
     rng = np.random.default_rng(8)
     for problem in problems():

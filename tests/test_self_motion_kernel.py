@@ -19,7 +19,7 @@ from redres.planar.self_motion import SelfMotion
 from redres.solvers.global_path import graph as viterbi
 from redres.solvers.self_motion import fast_samples, zoom
 from redres.solvers.self_motion.samples import PoseSampler, Samples
-from tests.helpers import paper_text
+from tests.helpers import needs_libm_trig, paper_text
 
 FIELDS = ("q", "cost", "feasible", "reachable", "clearance")
 
@@ -66,6 +66,7 @@ def evaluated(sampler: PoseSampler, enabled: bool, rng: np.random.Generator) -> 
     return [pairs, general, fresh.one_branch(params, branch)]
 
 
+@needs_libm_trig
 @pytest.mark.parametrize("tie_break", ["none", "redundant_joints", "euclidean"])
 def test_kernels_give_the_numpy_paths_bits(tie_break, monkeypatch) -> None:
     rng = np.random.default_rng(11)
@@ -109,6 +110,7 @@ def test_other_robots_and_long_arms_take_the_numpy_path(paper_problem) -> None:
     assert sampler._packed is None and sampler._constants is None
 
 
+@needs_libm_trig
 def test_kernels_give_the_numpy_paths_bits_for_all_poses_at_once(monkeypatch) -> None:
     """As dynamic_programming samples: targets ``(N, 1, 3)``, parameters per pose or shared."""
     rng = np.random.default_rng(4)
@@ -149,6 +151,7 @@ def run_bytes(tmp_path: Path, name: str, env: dict[str, str]) -> bytes:
     return (out / "trajectory.csv").read_bytes()
 
 
+@needs_libm_trig
 @pytest.mark.skipif(not fast_samples.HAVE_NUMBA, reason="numba (the 'fast' extra) is not installed")
 def test_compiled_kernels_and_the_numpy_path_give_identical_bytes(tmp_path: Path) -> None:
     # Under NUMBA_DISABLE_JIT=1 the self-motion methods take their NumPy path (HAVE_NUMBA).
@@ -156,6 +159,7 @@ def test_compiled_kernels_and_the_numpy_path_give_identical_bytes(tmp_path: Path
     assert compiled == run_bytes(tmp_path, "numpy", {"NUMBA_DISABLE_JIT": "1"})
 
 
+@needs_libm_trig
 @pytest.mark.parametrize("method", ["self_motion", "dynamic_programming"])
 def test_kernels_and_numpy_path_give_identical_trajectories(method: str, monkeypatch) -> None:
     problem = redres.build_problem(redres.parse_scenario(paper_text(steps=6)))
@@ -240,6 +244,7 @@ def test_compiled_zoom_makes_the_numpy_paths_choices(monkeypatch) -> None:
         assert np.array_equal(a, b, equal_nan=True)
 
 
+@needs_libm_trig
 def test_compiled_zoom_gives_the_numpy_paths_bits(paper_problem, monkeypatch) -> None:
     rng = np.random.default_rng(12)
     q0 = paper_problem.initial_joints
