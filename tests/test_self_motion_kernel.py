@@ -18,6 +18,8 @@ from redres.core.problem import Problem
 from redres.planar.self_motion import SelfMotion
 from redres.solvers.global_path import graph as viterbi
 from redres.solvers.self_motion import fast_samples, zoom
+from redres.solvers.self_motion.options import SelfMotionOptions
+from redres.solvers.self_motion.planar import SelfMotionStepSolver
 from redres.solvers.self_motion.samples import PoseSampler, Samples
 from tests.helpers import needs_libm_trig, paper_text
 
@@ -245,25 +247,38 @@ def test_compiled_zoom_makes_the_numpy_paths_choices(monkeypatch) -> None:
 
 
 @needs_libm_trig
-def test_compiled_zoom_gives_the_numpy_paths_bits(paper_problem, monkeypatch) -> None:
+@pytest.mark.parametrize("tie_break", ["none", "redundant_joints"])
+def test_compiled_scalar_solve_gives_the_numpy_paths_steps(tie_break, monkeypatch) -> None:
     rng = np.random.default_rng(12)
-    q0 = paper_problem.initial_joints
-    lower, upper = np.full(4, -np.inf), np.full(4, np.inf)
-    motion, target = SelfMotion(paper_problem.robot), paper_problem.targets[3]
-    sampler = PoseSampler(motion, paper_problem, target, q0, lower, upper, "redundant_joints")
-    params = q0[0] + rng.uniform(-np.pi, np.pi, (200, 1))
-    scan = sampler.both_branches(params)
-    k, branch = np.nonzero(scan.feasible)  # brackets start at feasible points
-    pick = rng.choice(k.size, 6, replace=False)
-    k, branch = k[pick], branch[pick]
-    assert set(branch) == {0, 1}
-    runs = []
-    for enabled in (True, False):
-        monkeypatch.setattr(fast_samples, "ENABLED", enabled)
-        fresh = dataclasses.replace(sampler)
-        assert (fresh._packed is not None) == enabled
-        found = (params[k, 0], scan.cost[k, branch], scan.q[k, branch], branch, 0.3, 1e-9, 17)
-        runs.append(fresh.zoom(*found))
-    for a, b in zip(*runs, strict=True):
-        assert np.shape(a) == np.shape(b) and np.array_equal(a, b)
-    assert runs[0][3] > 0 and runs[0][4] > 1  # evaluations, levels
+    options = SelfMotionOptions(tie_break=tie_break)
+    bounded = solved = unmet = 0
+    for name, problem in variants():
+        n = problem.n_joints
+        if n != 4:  # the scalar solve: one redundant joint
+            continue
+        solver = SelfMotionStepSolver(SelfMotion(problem.robot), options)
+        for trial in range(6):
+            reference = problem.initial_joints + rng.normal(size=n)
+            target = problem.targets[trial % problem.n_poses]
+            limits = problem.robot.joint_limits
+            lower = np.full(n, -np.inf) if limits is None else limits[:, 0].copy()
+            upper = np.full(n, np.inf) if limits is None else limits[:, 1].copy()
+            if trial % 2:  # the per-step box: a grid over the bounds, not a whole turn
+                lower = np.maximum(lower, reference - 0.5)
+                upper = np.minimum(upper, reference + 0.5)
+                bounded += 1
+            outcomes = []
+            for enabled in (True, False):
+                monkeypatch.setattr(fast_samples, "ENABLED", enabled)
+                sampler = PoseSampler(
+                    solver.motion, problem, target, reference, lower, upper, tie_break
+                )
+                assert (sampler._packed is not None) == enabled
+                outcomes.append(solver._solve_scalar(sampler))
+            fast, slow = outcomes
+            assert np.array_equal(fast.q, slow.q), (name, trial)
+            assert (fast.evaluations, fast.iterations) == (slow.evaluations, slow.iterations)
+            assert fast.message == slow.message
+            solved += not slow.message
+            unmet += bool(slow.message)
+    assert bounded and solved >= 10 and unmet  # both outcomes were compared

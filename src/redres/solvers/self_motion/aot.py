@@ -52,6 +52,8 @@ SIGNATURES = {
     "keep_best": "void(f8[:,::1], f8[:,::1], f8[:,:,::1], f8[::1], f8[::1], f8[:,::1])",
     "zoom": "void(f8[::1], f8[::1], f8[:,::1], f8[::1], f8, f8, f8[::1], f8[:,::1], f8[:,::1], "
     "b1, f8[::1], i8[::1], f8[::1], f8[:,::1], i8[::1], i8[::1])",
+    "scan_and_zoom": "void(f8[::1], f8, f8, b1, i8, f8, f8, f8[::1], f8[:,::1], f8[:,::1], b1, "
+    "f8[::1], i8[::1], f8[::1], f8[:,::1], i8[::1], f8[::1], i8[::1], f8[::1])",
 }
 """The exported kernels of :mod:`.kernel` and their signatures."""
 _SOURCES = (

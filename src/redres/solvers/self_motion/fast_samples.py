@@ -233,29 +233,30 @@ def _evaluate_flat(
     return q, cost, feasible, reachable, clearance
 
 
-def zoom(
+def scan_and_zoom(
     packed: PackedPose,
-    centers: FloatArray,
-    values: FloatArray,
-    payload: FloatArray,
-    branch: np.ndarray,
-    half_width: float,
+    grid: FloatArray,
+    window: float,
+    periodic: bool,
+    candidates: int,
+    spacing: float,
     tolerance: float,
     points: int,
-) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
-    """:func:`~.zoom.zoom_minimize` (same arguments, same results) of r = 1 brackets on the
-    elbow branches ``branch`` (0 or 1) for one target, in one call of :func:`~.kernel.zoom`."""
+) -> tuple[FloatArray | None, int, int, float]:
+    """:func:`~.kernel.scan_and_zoom` on the grid of the redundant joint around the
+    reference's: the configuration (``None`` if no sample is feasible or no grid point lies
+    in the window), the evaluations, the zoom's levels and the last window [rad]."""
     constants = packed.problem
-    x = np.array(centers, dtype=float)
-    best = np.array(values, dtype=float)
-    kept = np.array(payload, dtype=float)
-    counts = np.zeros(2, dtype=np.int64)
-    kernel.zoom(
-        x,
-        best,
-        kept,
-        1.0 - 2.0 * np.asarray(branch, dtype=float),
-        float(half_width),
+    q = np.empty(constants.redundancy + 3)
+    counts = np.zeros(3, dtype=np.int64)
+    last = np.empty(1)
+    kernel.scan_and_zoom(
+        np.ascontiguousarray(grid, dtype=float),
+        float(packed.bounds[2, 0]),
+        float(window),
+        bool(periodic),
+        int(candidates),
+        float(spacing),
         float(tolerance),
         _zoom_grid(max(5, points | 1)),
         packed.wrist[:, None],
@@ -266,9 +267,12 @@ def zoom(
         constants.geometry_f,
         packed.bounds,
         constants.codes,
+        q,
         counts,
+        last,
     )
-    return x, best, kept, int(counts[0]), int(counts[1])
+    solved = q if counts[2] == 0 else None
+    return solved, int(counts[0]), int(counts[1]), float(last[0])
 
 
 @functools.lru_cache(maxsize=8)

@@ -299,6 +299,160 @@ def zoom(
     counts[1] = levels
 
 
+@jit
+def scan_and_zoom(
+    grid,
+    ref,
+    window,
+    periodic,
+    candidates,
+    spacing,
+    tolerance,
+    zoom_grid,
+    wrist,
+    limits,
+    has_limits,
+    data,
+    geometry_i,
+    geometry_f,
+    bounds,
+    codes,
+    q_out,
+    counts,
+    window_out,
+):
+    """:meth:`~.planar.SelfMotionStepSolver._solve_scalar` for the default chart, one target,
+    in one call: both branches of the grid points within ``window`` of ``ref`` (widened until
+    the best cost proves the window sufficient), the ``candidates`` best grid local minima,
+    :func:`zoom`, the best configuration into ``q_out``.
+
+    ``counts`` receives the evaluations, the zoom's levels and a status: 0 solved, 1 no sample
+    feasible, 2 no grid point in the window (the caller's NumPy code then says why);
+    ``window_out`` the last window [rad].
+    """
+    size = grid.shape[0]
+    n = q_out.shape[0]
+    index = np.empty(size, dtype=np.int64)
+    s = np.empty((2 * size, 1))
+    signs = np.empty(2 * size)
+    q = np.empty((2 * size, n))
+    cost = np.empty(2 * size)
+    feasible = np.empty(2 * size, dtype=np.bool_)
+    reachable = np.empty(2 * size, dtype=np.bool_)
+    clearance = np.empty(2 * size)
+    evaluations = 0
+    m = 0
+    while True:
+        m = 0
+        for i in range(size):
+            if window >= math.pi or abs(grid[i] - ref) <= window:
+                index[m] = i
+                m += 1
+        window_out[0] = window
+        if m == 0:
+            counts[2] = 2
+            return
+        for c in range(m):  # sample (k, b) at 2k + b, branch 0 (theta >= 0) first
+            s[2 * c, 0] = grid[index[c]]
+            s[2 * c + 1, 0] = grid[index[c]]
+            signs[2 * c] = 1.0
+            signs[2 * c + 1] = -1.0
+        used = 2 * m
+        sample(
+            s[:used],
+            signs[:used],
+            wrist,
+            0,
+            limits,
+            has_limits,
+            data,
+            geometry_i,
+            geometry_f,
+            bounds,
+            codes,
+            q[:used],
+            cost[:used],
+            feasible[:used],
+            reachable[:used],
+            clearance[:used],
+        )
+        evaluations += used
+        best = cost[0]
+        for i in range(1, used):  # np.min: NaN wins
+            if np.isnan(best):
+                break
+            if np.isnan(cost[i]) or cost[i] < best:
+                best = cost[i]
+        if window >= math.pi or best <= window:
+            break
+        window = math.pi if not np.isfinite(best) else max(best, 2.0 * window)
+    counts[0] = evaluations
+    if not feasible[: 2 * m].any():
+        counts[2] = 1
+        return
+    # Grid local minima (grid_local_minima): finite, <= both neighbours along the grid
+    # (wrapping round if the whole turn was scanned), in row-major order.
+    wraps = periodic and window >= math.pi
+    minima = np.empty(2 * m, dtype=np.int64)
+    found = 0
+    for k in range(m):
+        for b in range(2):
+            value = cost[2 * k + b]
+            left = np.inf if k == 0 and not wraps else cost[2 * ((k - 1) % m) + b]
+            right = np.inf if k == m - 1 and not wraps else cost[2 * ((k + 1) % m) + b]
+            if np.isfinite(value) and value <= left and value <= right:
+                minima[found] = 2 * k + b
+                found += 1
+    # The ``candidates`` smallest, ties in order (a stable argsort's first entries).
+    chosen = min(candidates, found)
+    taken = np.zeros(found, dtype=np.bool_)
+    x = np.empty(chosen)
+    values = np.empty(chosen)
+    kept = np.empty((chosen, n))
+    sides = np.empty(chosen)
+    for c in range(chosen):
+        pick = -1
+        for i in range(found):
+            if not taken[i] and (pick < 0 or cost[minima[i]] < cost[minima[pick]]):
+                pick = i
+        taken[pick] = True
+        flat = minima[pick]
+        x[c] = grid[index[flat // 2]]
+        values[c] = cost[flat]
+        kept[c, :] = q[flat, :]
+        sides[c] = 1.0 if flat % 2 == 0 else -1.0
+    levels = np.zeros(2, dtype=np.int64)
+    zoom(
+        x,
+        values,
+        kept,
+        sides,
+        spacing,
+        tolerance,
+        zoom_grid,
+        wrist,
+        limits,
+        has_limits,
+        data,
+        geometry_i,
+        geometry_f,
+        bounds,
+        codes,
+        levels,
+    )
+    pick = 0  # np.argmin: the first minimum, or the first NaN
+    for c in range(chosen):
+        if np.isnan(values[c]):
+            pick = c
+            break
+        if values[c] < values[pick]:
+            pick = c
+    q_out[:] = kept[pick, :]
+    counts[0] = evaluations + levels[0]
+    counts[1] = levels[1]
+    counts[2] = 0
+
+
 # Where they were compiled ahead of time (:mod:`.aot`), the module's functions replace these.
 JIT_KERNELS = {
     "sample": sample,
@@ -306,9 +460,11 @@ JIT_KERNELS = {
     "score": score,
     "keep_best": keep_best,
     "zoom": zoom,
+    "scan_and_zoom": scan_and_zoom,
 }
 sample = exported("sample", sample)
 continuous = exported("continuous", continuous)
 score = exported("score", score)
 keep_best = exported("keep_best", keep_best)
 zoom = exported("zoom", zoom)
+scan_and_zoom = exported("scan_and_zoom", scan_and_zoom)

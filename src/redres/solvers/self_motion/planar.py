@@ -111,6 +111,12 @@ class SelfMotionStepSolver:
         lo = max(float(sampler.lower[0]), ref - np.pi)
         hi = min(float(sampler.upper[0]), ref + np.pi)
         grid, periodic = scan_grid(ref, lo, hi, opts.samples)
+        spacing = (hi - lo) / (opts.samples - 1) if not periodic else TWO_PI / opts.samples
+        compiled = sampler.scan_and_zoom(
+            grid, opts.window, periodic, opts.candidates, spacing, opts.tolerance, opts.zoom_points
+        )
+        if compiled is not None and compiled[0] is not None:  # the same steps, in one call
+            return StepOutcome(compiled[0], compiled[1], compiled[2])
         # Pruning bound: ||dq||_p >= |dq_1| for every p, so no configuration farther than the
         # best cost found from q_prev's own value can beat it. Scan a window first and the
         # whole range only if the window's best does not prove the window sufficient.
@@ -127,8 +133,6 @@ class SelfMotionStepSolver:
         if not samples.feasible.any():
             return infeasible_outcome(sampler, samples, evaluations)
         k, branch = grid_local_minima(samples.cost, periodic and window >= np.pi, opts.candidates)
-
-        spacing = (hi - lo) / (opts.samples - 1) if not periodic else TWO_PI / opts.samples
         _, value, q, count, levels = sampler.zoom(
             near[k],
             samples.cost[k, branch],

@@ -142,18 +142,31 @@ class PoseSampler:
     ) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
         """:func:`~.zoom.zoom_minimize` of r = 1 brackets ``centers ± half_width``, bracket i on
         elbow branch ``branch[i]`` (0 or 1), its cost :meth:`one_branch`'s; ``payload`` holds
-        the configurations ``(b, n)``. With the compiled kernels, every level in one call
-        (:func:`~.fast_samples.zoom`): the same numbers."""
-        packed = self._packed
-        if packed is not None and packed.wrist.ndim == 1:
-            found = (centers, values, payload, branch, half_width, tolerance, points)
-            return fast_samples.zoom(packed, *found)
+        the configurations ``(b, n)``."""
 
         def cost(x: FloatArray, rows: np.ndarray) -> tuple[FloatArray, FloatArray]:
             found = self.one_branch(x[..., None], branch[rows][:, None])
             return found.cost, found.q
 
         return zoom_minimize(cost, centers, values, payload, half_width, tolerance, points)
+
+    def scan_and_zoom(
+        self,
+        grid: FloatArray,
+        window: float,
+        periodic: bool,
+        candidates: int,
+        spacing: float,
+        tolerance: float,
+        points: int,
+    ) -> tuple[FloatArray | None, int, int, float] | None:
+        """The scalar solve of :class:`~.planar.SelfMotionStepSolver` in one compiled call
+        (:func:`~.fast_samples.scan_and_zoom`), or ``None`` where the kernels do not apply."""
+        packed = self._packed
+        if packed is None or packed.wrist.ndim != 1:
+            return None
+        found = (grid, window, periodic, candidates, spacing, tolerance, points)
+        return fast_samples.scan_and_zoom(packed, *found)
 
     @cached_property
     def _constants(self) -> tuple[fast_samples.PackedProblem, FloatArray] | None:
