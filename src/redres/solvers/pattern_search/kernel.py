@@ -24,7 +24,7 @@ import numpy as np
 
 from redres.core.compiled import jit
 from redres.core.robot import FloatArray
-from redres.planar.geometry_kernel import clearances, joint_positions
+from redres.planar.geometry_kernel import joint_positions, link_clearance, point_clearance
 from redres.solvers.pattern_search.serial_kernel import (
     KIND_SERIAL,
     evaluate_serial,
@@ -154,20 +154,20 @@ def evaluate(x, data_f, data_i, c):
     frac0 = prev + n
     cen0 = frac0 + k
     rad0 = cen0 + 2 * obstacles
-    pairs = clearances(
-        px,
-        py,
-        data_i[HEADER : HEADER + k],
-        data_f[frac0:cen0],
-        data_i[HEADER + k : HEADER + k + links],
-        data_f[cen0:rad0],
-        data_f[rad0 : rad0 + obstacles],
-        c[3:],
-    )
     row = 3
-    for _ in range(pairs):
-        c[row] = d0 - c[row]
-        row += 1
+    for p in range(k):
+        link = data_i[HEADER + p]
+        fraction = data_f[frac0 + p]
+        for o in range(obstacles):
+            cx, cy, radius = data_f[cen0 + 2 * o], data_f[cen0 + 2 * o + 1], data_f[rad0 + o]
+            c[row] = d0 - point_clearance(px, py, link, fraction, cx, cy, radius)
+            row += 1
+    for s in range(links):
+        link = data_i[HEADER + k + s]
+        for o in range(obstacles):
+            cx, cy, radius = data_f[cen0 + 2 * o], data_f[cen0 + 2 * o + 1], data_f[rad0 + o]
+            c[row] = d0 - link_clearance(px, py, link, cx, cy, radius)
+            row += 1
     if data_i[5]:
         c[row] = reach
         row += 1
