@@ -2,10 +2,10 @@
 # mypy: disable-error-code="no-untyped-def"
 r"""A planar arm's forward kinematics and disc clearances in scalar loops, written once.
 
-The compiled pattern search (:mod:`redres.solvers.pattern_search.kernel`), the self-motion
-scoring (:mod:`redres.solvers.self_motion.kernel`) and the one-configuration check
-(:mod:`redres.planar.scalar_check`) evaluate these, compiled by numba where the ``fast``
-extra is installed (:mod:`redres.core.compiled`):
+The compiled pattern search (:mod:`redres.solvers.pattern_search.kernel`) and the
+self-motion scoring (:mod:`redres.solvers.self_motion.kernel`) evaluate these compiled by numba
+where the ``fast`` extra is installed (:mod:`redres.core.compiled`); the one-configuration
+check (:mod:`redres.planar.scalar_check`) runs them interpreted on Python floats:
 
 * joints :math:`p_0 = b`, :math:`p_k = b + \sum_{m \le k} l_m (\cos\alpha_m, \sin\alpha_m)`,
   :math:`\alpha_m = \sum_{j \le m} q_j` [m, rad];
