@@ -18,8 +18,10 @@ from redres.core.problem import Problem
 from redres.planar.self_motion import SelfMotion
 from redres.solvers.global_path import graph as viterbi
 from redres.solvers.self_motion import fast_samples, zoom
+from redres.solvers.self_motion.options import SelfMotionOptions
+from redres.solvers.self_motion.planar import SelfMotionStepSolver
 from redres.solvers.self_motion.samples import PoseSampler, Samples
-from tests.helpers import paper_text
+from tests.helpers import needs_libm_trig, paper_text
 
 FIELDS = ("q", "cost", "feasible", "reachable", "clearance")
 
@@ -66,6 +68,7 @@ def evaluated(sampler: PoseSampler, enabled: bool, rng: np.random.Generator) -> 
     return [pairs, general, fresh.one_branch(params, branch)]
 
 
+@needs_libm_trig
 @pytest.mark.parametrize("tie_break", ["none", "redundant_joints", "euclidean"])
 def test_kernels_give_the_numpy_paths_bits(tie_break, monkeypatch) -> None:
     rng = np.random.default_rng(11)
@@ -109,6 +112,7 @@ def test_other_robots_and_long_arms_take_the_numpy_path(paper_problem) -> None:
     assert sampler._packed is None and sampler._constants is None
 
 
+@needs_libm_trig
 def test_kernels_give_the_numpy_paths_bits_for_all_poses_at_once(monkeypatch) -> None:
     """As dynamic_programming samples: targets ``(N, 1, 3)``, parameters per pose or shared."""
     rng = np.random.default_rng(4)
@@ -149,6 +153,7 @@ def run_bytes(tmp_path: Path, name: str, env: dict[str, str]) -> bytes:
     return (out / "trajectory.csv").read_bytes()
 
 
+@needs_libm_trig
 @pytest.mark.skipif(not fast_samples.HAVE_NUMBA, reason="numba (the 'fast' extra) is not installed")
 def test_compiled_kernels_and_the_numpy_path_give_identical_bytes(tmp_path: Path) -> None:
     # Under NUMBA_DISABLE_JIT=1 the self-motion methods take their NumPy path (HAVE_NUMBA).
@@ -156,6 +161,7 @@ def test_compiled_kernels_and_the_numpy_path_give_identical_bytes(tmp_path: Path
     assert compiled == run_bytes(tmp_path, "numpy", {"NUMBA_DISABLE_JIT": "1"})
 
 
+@needs_libm_trig
 @pytest.mark.parametrize("method", ["self_motion", "dynamic_programming"])
 def test_kernels_and_numpy_path_give_identical_trajectories(method: str, monkeypatch) -> None:
     problem = redres.build_problem(redres.parse_scenario(paper_text(steps=6)))
@@ -240,19 +246,39 @@ def test_compiled_zoom_makes_the_numpy_paths_choices(monkeypatch) -> None:
         assert np.array_equal(a, b, equal_nan=True)
 
 
-def test_compiled_zoom_cost_gives_one_branchs_bits(paper_problem, monkeypatch) -> None:
+@needs_libm_trig
+@pytest.mark.parametrize("tie_break", ["none", "redundant_joints"])
+def test_compiled_scalar_solve_gives_the_numpy_paths_steps(tie_break, monkeypatch) -> None:
     rng = np.random.default_rng(12)
-    q0 = paper_problem.initial_joints
-    lower, upper = np.full(4, -np.inf), np.full(4, np.inf)
-    motion, target = SelfMotion(paper_problem.robot), paper_problem.targets[3]
-    sampler = PoseSampler(motion, paper_problem, target, q0, lower, upper, "redundant_joints")
-    branch = np.array([0, 1, 1, 0])
-    x = q0[0] + rng.uniform(-np.pi, np.pi, (4, 65))
-    rows = np.arange(4)
-    runs = []
-    for enabled in (True, False):
-        monkeypatch.setattr(fast_samples, "ENABLED", enabled)
-        runs.append(dataclasses.replace(sampler).branch_cost(branch)(x, rows))
-    for a, b in zip(*runs, strict=True):
-        assert a.shape == b.shape and np.array_equal(a, b)
-    assert np.any(np.isfinite(runs[1][0])) and not np.all(np.isfinite(runs[1][0]))
+    options = SelfMotionOptions(tie_break=tie_break)
+    bounded = solved = unmet = 0
+    for name, problem in variants():
+        n = problem.n_joints
+        if n != 4:  # the scalar solve: one redundant joint
+            continue
+        solver = SelfMotionStepSolver(SelfMotion(problem.robot), options)
+        for trial in range(6):
+            reference = problem.initial_joints + rng.normal(size=n)
+            target = problem.targets[trial % problem.n_poses]
+            limits = problem.robot.joint_limits
+            lower = np.full(n, -np.inf) if limits is None else limits[:, 0].copy()
+            upper = np.full(n, np.inf) if limits is None else limits[:, 1].copy()
+            if trial % 2:  # the per-step box: a grid over the bounds, not a whole turn
+                lower = np.maximum(lower, reference - 0.5)
+                upper = np.minimum(upper, reference + 0.5)
+                bounded += 1
+            outcomes = []
+            for enabled in (True, False):
+                monkeypatch.setattr(fast_samples, "ENABLED", enabled)
+                sampler = PoseSampler(
+                    solver.motion, problem, target, reference, lower, upper, tie_break
+                )
+                assert (sampler._packed is not None) == enabled
+                outcomes.append(solver._solve_scalar(sampler))
+            fast, slow = outcomes
+            assert np.array_equal(fast.q, slow.q), (name, trial)
+            assert (fast.evaluations, fast.iterations) == (slow.evaluations, slow.iterations)
+            assert fast.message == slow.message
+            solved += not slow.message
+            unmet += bool(slow.message)
+    assert bounded and solved >= 10 and unmet  # both outcomes were compared

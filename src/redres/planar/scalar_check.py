@@ -3,25 +3,35 @@ r"""One planar configuration's pose errors and clearances in Python floats.
 :meth:`redres.core.problem.Problem.check` is asked about one configuration at a time by every
 sequential method (each pose's record) and by the scalar solvers; for 4 joints its NumPy path
 is some forty calls on arrays of a few elements, ~20 µs of call overhead for ~100 flops. Here
-the same formulas (:class:`~redres.planar.robot.PlanarRobot`, :mod:`redres.planar.obstacles`) run on
-Python floats, with the same operations in the same order: cos and sin come from NumPy, sums
-run left to right as NumPy sums an axis shorter than 8, and Python's float ``%`` is NumPy's
-``remainder``. The numbers are the NumPy path's to the last bit (tested).
+the joints and clearances come from the planar geometry kernel
+(:mod:`redres.planar.geometry_kernel`: the formulas of :class:`~redres.planar.robot.PlanarRobot`
+and :mod:`redres.planar.obstacles` with the same operations in the same order, sums left to
+right as NumPy sums an axis shorter than 8), run interpreted on Python floats: one
+configuration is too little work to pay for a compiled call, and a run that needs no compiled
+kernel never imports numba for its records. Python's float ``%`` is NumPy's ``remainder``. The
+numbers are the NumPy path's to the last bit where NumPy's ``cos`` and ``sin`` are libm's
+(tested; see the kernel's docstring).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from redres.core.angles import TWO_PI
+from redres.core.compiled import interpreted
 from redres.core.robot import FloatArray
+from redres.planar import geometry_kernel
 from redres.planar.robot import PlanarRobot
 
 if TYPE_CHECKING:
     from redres.planar.problem import PlanarProblem
+
+_joint_positions = interpreted(geometry_kernel.joint_positions)
+_point_clearance = interpreted(geometry_kernel.point_clearance)
+_link_clearance = interpreted(geometry_kernel.link_clearance)
 
 MAX_JOINTS = 7
 """NumPy sums an axis shorter than 8 left to right (pairwise beyond), as scalar loops do:
@@ -49,51 +59,28 @@ def check_one(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Task errors ``(2,)``, clearances ``(c,)`` and constraints ``(3 + c,)`` of one
     configuration ``q`` ``(n,)`` [rad] (see :meth:`~redres.planar.problem.PlanarProblem.check`)."""
-    robot = problem.robot
-    assert isinstance(robot, PlanarRobot)
-    alpha = np.cumsum(q)
-    lengths = robot.link_lengths.tolist()
-    base_x, base_y = robot.base.tolist()
-    # Link vectors l_k (cos α_k, sin α_k) and their running sums (the joints minus the base).
-    cos_a, sin_a = np.cos(alpha).tolist(), np.sin(alpha).tolist()
-    step_x = [length * c for length, c in zip(lengths, cos_a, strict=True)]
-    step_y = [length * s for length, s in zip(lengths, sin_a, strict=True)]
-    sum_x, sum_y = [step_x[0]], [step_y[0]]
-    for k in range(1, len(step_x)):
-        sum_x.append(sum_x[-1] + step_x[k])
-        sum_y.append(sum_y[-1] + step_y[k])
+    lengths, base_x, base_y, points, links, circles = _geometry(problem)
+    n = len(lengths)
+    xs, ys = [0.0] * (n + 1), [0.0] * (n + 1)
+    angle = _joint_positions(q.tolist(), lengths, base_x, base_y, n, xs, ys)
+    clearances = [
+        _point_clearance(xs, ys, link, fraction, cx, cy, radius)
+        for link, fraction in points
+        for cx, cy, radius in circles
+    ]
+    clearances += [
+        _link_clearance(xs, ys, link, cx, cy, radius)
+        for link in links
+        for cx, cy, radius in circles
+    ]
     # Pose errors |x - x_d|, |y - y_d|, |wrap(φ - φ_d)| (Problem.pose_errors).
     x_d, y_d, phi_d = np.asarray(target, dtype=float).tolist()
-    dphi = float(alpha[-1]) - phi_d
+    dphi = angle - phi_d
     pose = [
-        abs(base_x + sum_x[-1] - x_d),
-        abs(base_y + sum_y[-1] - y_d),
+        abs(xs[n] - x_d),
+        abs(ys[n] - y_d),
         abs(dphi - TWO_PI * round(dphi / TWO_PI)),  # wrap_to_pi's operations, as scalars
     ]
-    clearances: list[float] = []
-    circles = problem.packed_circles()
-    assert circles is not None  # applies() checked it
-    radii = circles[1].tolist()
-    if radii and (problem.control_points.shape[0] or problem.clearance_links):
-        joints = [(base_x, base_y)] + [
-            (sx + base_x, sy + base_y) for sx, sy in zip(sum_x, sum_y, strict=True)
-        ]
-        centers = circles[0].tolist()
-        for link, fraction in problem.control_points.tolist():
-            (ax, ay), (bx, by) = joints[int(link) - 1], joints[int(link)]
-            px, py = ax + fraction * (bx - ax), ay + fraction * (by - ay)
-            for (cx, cy), radius in zip(centers, radii, strict=True):
-                dx, dy = px - cx, py - cy
-                clearances.append(math.sqrt(dx * dx + dy * dy) - radius)
-        for link in problem.clearance_links:
-            (ax, ay), (bx, by) = joints[link - 1], joints[link]
-            abx, aby = bx - ax, by - ay
-            length2 = abx * abx + aby * aby
-            for (cx, cy), radius in zip(centers, radii, strict=True):
-                t = ((cx - ax) * abx + (cy - ay) * aby) / (length2 if length2 > 0 else 1.0)
-                t = min(max(t, 0.0), 1.0)
-                dx, dy = ax + t * abx - cx, ay + t * aby - cy
-                clearances.append(math.sqrt(dx * dx + dy * dy) - radius)
     tolerance = problem.tolerance.tolist()
     constraints = [e - tol for e, tol in zip(pose, tolerance, strict=True)]
     constraints += [problem.min_distance - c for c in clearances]
@@ -102,3 +89,25 @@ def check_one(
         np.array(clearances, dtype=float),
         np.array(constraints, dtype=float),
     )
+
+
+def _geometry(problem: PlanarProblem) -> tuple[Any, ...]:
+    """The kernel's arguments for ``problem`` as Python numbers: lengths, base x and y,
+    control points ``(link, fraction)``, clearance links and discs ``(x, y, radius)``;
+    remembered on the (frozen) problem, which is asked for every pose's record."""
+    memo: dict[str, tuple[Any, ...]] = problem.__dict__.setdefault("_scalar_check_memo", {})
+    if "geometry" not in memo:
+        robot = problem.robot
+        assert isinstance(robot, PlanarRobot)  # applies() checked it
+        circles = problem.packed_circles()
+        assert circles is not None  # applies() checked it
+        centers, radii = circles
+        memo["geometry"] = (
+            robot.link_lengths.tolist(),
+            float(robot.base[0]),
+            float(robot.base[1]),
+            [(int(link), float(s)) for link, s in np.reshape(problem.control_points, (-1, 2))],
+            [int(link) for link in problem.clearance_links],
+            [(float(x), float(y), float(r)) for (x, y), r in zip(centers, radii, strict=True)],
+        )
+    return memo["geometry"]

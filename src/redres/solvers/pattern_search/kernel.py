@@ -19,16 +19,17 @@ one per (control point, obstacle), then one per (clearance link, obstacle).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
+from redres.core.compiled import jit
 from redres.core.robot import FloatArray
+from redres.planar.geometry_kernel import joint_positions, link_clearance, point_clearance
 
-# numba's disk cache keys this file's functions on this file alone, and the serial ones below
-# are compiled into them: a change of their rows (serial_constraint_total: 1 + w task rows with
-# a welder's angles) must come with a change here, or a stale cache keeps the old count.
+# numba's disk cache keys this file's functions on this file alone, and the geometry kernel's
+# and the serial ones below are compiled into them: a change of theirs (for example the serial
+# task rows, 1 + w with a welder's angles) must come with a change here, or a stale cache keeps
+# the old code.
 from redres.solvers.pattern_search.serial_kernel import (
     KIND_SERIAL,
     evaluate_serial,
@@ -36,14 +37,6 @@ from redres.solvers.pattern_search.serial_kernel import (
     serial_scratch,
     step_cost,
 )
-
-try:  # the ``fast`` extra
-    import numba
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    numba = None  # type: ignore[assignment]
-    HAVE_NUMBA = False
 
 # Integer settings passed to the kernel, by index.
 I_POLL_NP1, I_SUCCESS_ORDER, I_COMPLETE, I_VECTORIZED, I_NORM, I_MAX_ITER, I_MAX_EVALS = range(7)
@@ -72,21 +65,11 @@ _KINK = 0.5
 _TWO_PI = 2.0 * math.pi
 
 
-def _identity(function: Callable[..., Any]) -> Callable[..., Any]:
-    return function
-
-
-# Compiled and cached on disk with numba; plain Python otherwise (and under NUMBA_DISABLE_JIT=1).
-_jit: Callable[[Callable[..., Any]], Callable[..., Any]] = (
-    numba.njit(cache=True) if HAVE_NUMBA else _identity
-)
-
-
 HEADER = 8
 """Length of the integer header of ``data_i`` (see :func:`pack_problem`)."""
 
 
-@_jit
+@jit
 def constraint_total(data_i):
     """Number of constraints: task, clearance, and in reduced mode reach (and box) rows."""
     if data_i[5] == KIND_SERIAL:
@@ -97,7 +80,7 @@ def constraint_total(data_i):
     return m
 
 
-@_jit
+@jit
 def _complete(x, data_f, data_i, q):
     """Reduced mode: the configuration ``q`` from its first n - 3 joints ``x`` in closed form.
 
@@ -136,7 +119,7 @@ def _complete(x, data_f, data_i, q):
     return reach
 
 
-@_jit
+@jit
 def evaluate(x, data_f, data_i, c):
     """Objective of one point; its constraints are written into ``c``.
 
@@ -164,15 +147,7 @@ def evaluate(x, data_f, data_i, c):
     else:
         for j in range(n):
             q[j] = x[j]
-    base_x = data_f[n]
-    base_y = data_f[n + 1]
-    px[0] = base_x
-    py[0] = base_y
-    angle = 0.0
-    for j in range(n):
-        angle += q[j]
-        px[j + 1] = px[j] + data_f[j] * math.cos(angle)
-        py[j + 1] = py[j] + data_f[j] * math.sin(angle)
+    angle = joint_positions(q, data_f, data_f[n], data_f[n + 1], n, px, py)
     t = n + 2
     dphi = angle - data_f[t + 2]
     dphi = dphi - _TWO_PI * math.floor((dphi + math.pi) / _TWO_PI)
@@ -187,31 +162,16 @@ def evaluate(x, data_f, data_i, c):
     row = 3
     for p in range(k):
         link = data_i[HEADER + p]
-        fr = data_f[frac0 + p]
-        cx = px[link - 1] + fr * (px[link] - px[link - 1])
-        cy = py[link - 1] + fr * (py[link] - py[link - 1])
+        fraction = data_f[frac0 + p]
         for o in range(obstacles):
-            dx = cx - data_f[cen0 + 2 * o]
-            dy = cy - data_f[cen0 + 2 * o + 1]
-            c[row] = d0 - (math.sqrt(dx * dx + dy * dy) - data_f[rad0 + o])
+            cx, cy, radius = data_f[cen0 + 2 * o], data_f[cen0 + 2 * o + 1], data_f[rad0 + o]
+            c[row] = d0 - point_clearance(px, py, link, fraction, cx, cy, radius)
             row += 1
     for s in range(links):
         link = data_i[HEADER + k + s]
-        ax = px[link - 1]
-        ay = py[link - 1]
-        abx = px[link] - ax
-        aby = py[link] - ay
-        length2 = abx * abx + aby * aby
         for o in range(obstacles):
-            ox = data_f[cen0 + 2 * o]
-            oy = data_f[cen0 + 2 * o + 1]
-            tt = 0.0
-            if length2 > 0.0:
-                tt = ((ox - ax) * abx + (oy - ay) * aby) / length2
-                tt = min(1.0, max(0.0, tt))
-            dx = ax + tt * abx - ox
-            dy = ay + tt * aby - oy
-            c[row] = d0 - (math.sqrt(dx * dx + dy * dy) - data_f[rad0 + o])
+            cx, cy, radius = data_f[cen0 + 2 * o], data_f[cen0 + 2 * o + 1], data_f[rad0 + o]
+            c[row] = d0 - link_clearance(px, py, link, cx, cy, radius)
             row += 1
     if data_i[5]:
         c[row] = reach
@@ -224,7 +184,7 @@ def evaluate(x, data_f, data_i, c):
     return step_cost(q, data_f, prev, n, norm)
 
 
-@_jit
+@jit
 def scratch_size(data_i):
     """Scratch floats :func:`evaluate` needs after the constraints."""
     if data_i[5] == KIND_SERIAL:
@@ -232,7 +192,7 @@ def scratch_size(data_i):
     return 3 * data_i[0] + 2
 
 
-@_jit
+@jit
 def _barrier(c, s):
     """:func:`~redres.solvers.pattern_search.alps.barrier_terms` for one constraint."""
     kink = _KINK * s
@@ -242,7 +202,7 @@ def _barrier(c, s):
     return -s * math.log1p(-_KINK) + d / (1.0 - _KINK) + 0.5 * d * d / (s * (1.0 - _KINK) ** 2)
 
 
-@_jit
+@jit
 def _barrier_slope(c, s):
     kink = _KINK * s
     if c < kink:
@@ -250,7 +210,7 @@ def _barrier_slope(c, s):
     return 1.0 / (1.0 - _KINK) + (c - kink) / (s * (1.0 - _KINK) ** 2)
 
 
-@_jit
+@jit
 def _merit(q, data_f, data_i, lower, upper, lam, shifts, tighten, restoring, best, c):
     """Merit of one point; offers it to the best-feasible record ``best`` (f, cmax, x...)."""
     f = evaluate(q, data_f, data_i, c)
@@ -279,7 +239,7 @@ def _merit(q, data_f, data_i, lower, upper, lam, shifts, tighten, restoring, bes
     return value
 
 
-@_jit
+@jit
 def _gps(
     x,
     fx,
@@ -378,7 +338,7 @@ def _gps(
     return fx, mesh, polls, evaluations, reason
 
 
-@_jit
+@jit
 def restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best, totals):
     """:func:`~redres.solvers.pattern_search.alps._restore_feasibility`, in place on x."""
     m = constraint_total(data_i)
@@ -411,7 +371,7 @@ def restore(x, lower, upper, settings_f, settings_i, data_f, data_i, best, total
     totals[2] += out[2]
 
 
-@_jit
+@jit
 def alps_run(x, lower, upper, settings_f, settings_i, data_f, data_i, best, totals):
     """:func:`~redres.solvers.pattern_search.alps._alps_run`, in place on x; returns reason."""
     m = constraint_total(data_i)

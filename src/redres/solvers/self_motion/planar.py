@@ -47,7 +47,6 @@ from redres.planar.self_motion import SelfMotion
 from redres.solvers.self_motion.options import SelfMotionOptions
 from redres.solvers.self_motion.samples import PoseSampler, infeasible_outcome
 from redres.solvers.self_motion.vertex import vertex_descent
-from redres.solvers.self_motion.zoom import zoom_minimize
 
 
 def scan_grid(
@@ -112,6 +111,12 @@ class SelfMotionStepSolver:
         lo = max(float(sampler.lower[0]), ref - np.pi)
         hi = min(float(sampler.upper[0]), ref + np.pi)
         grid, periodic = scan_grid(ref, lo, hi, opts.samples)
+        spacing = (hi - lo) / (opts.samples - 1) if not periodic else TWO_PI / opts.samples
+        compiled = sampler.scan_and_zoom(
+            grid, opts.window, periodic, opts.candidates, spacing, opts.tolerance, opts.zoom_points
+        )
+        if compiled is not None and compiled[0] is not None:  # the same steps, in one call
+            return StepOutcome(compiled[0], compiled[1], compiled[2])
         # Pruning bound: ||dq||_p >= |dq_1| for every p, so no configuration farther than the
         # best cost found from q_prev's own value can beat it. Scan a window first and the
         # whole range only if the window's best does not prove the window sufficient.
@@ -128,14 +133,11 @@ class SelfMotionStepSolver:
         if not samples.feasible.any():
             return infeasible_outcome(sampler, samples, evaluations)
         k, branch = grid_local_minima(samples.cost, periodic and window >= np.pi, opts.candidates)
-
-        cost = sampler.branch_cost(branch)
-        spacing = (hi - lo) / (opts.samples - 1) if not periodic else TWO_PI / opts.samples
-        _, value, q, count, levels = zoom_minimize(
-            cost,
+        _, value, q, count, levels = sampler.zoom(
             near[k],
             samples.cost[k, branch],
             samples.q[k, branch],
+            branch,
             spacing,
             opts.tolerance,
             opts.zoom_points,
