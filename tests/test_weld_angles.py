@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from redres.bounds.displacement import displacement_bound
+from redres.core.compiled import COMPILED
 from redres.errors import ScenarioError
 from redres.methods.registry import resolve
 from redres.methods.sequential import why_unmet
@@ -294,7 +295,7 @@ def test_the_compiled_serial_kernel_states_the_angles(
         np.testing.assert_allclose(c[:m], expected, rtol=0, atol=1e-12)
 
 
-@pytest.mark.skipif(not serial_kernel.compiled(), reason="the kernel runs compiled only")
+@pytest.mark.skipif(not COMPILED, reason="the kernel runs compiled only")
 def test_compiled_and_numpy_pattern_search_agree_with_the_angles() -> None:
     problem = build_spatial_problem(circle())
     problem = dataclasses.replace(problem, targets=problem.targets[:3])

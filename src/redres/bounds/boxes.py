@@ -46,9 +46,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from redres.core.compiled import jit
 from redres.core.robot import FloatArray
 from redres.solvers.global_path import graph
-from redres.solvers.self_motion.compiled import jit
 
 TWO_PI = 2.0 * np.pi
 COUPLING_ROUNDING = 1e-12
