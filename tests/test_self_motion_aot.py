@@ -36,6 +36,17 @@ def test_nothing_is_served_without_a_build(tmp_path: Path, monkeypatch: pytest.M
     assert aot.module_name().startswith("redres_self_motion_")
 
 
+def test_a_cache_turned_off_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("REDRES_CACHE_DIR", "off")
+    monkeypatch.setenv("REDRES_AOT_BUILD", "1")
+    monkeypatch.setattr(aot, "_MODULE", False)
+    notices: list[str] = []
+    assert aot.ensure_built(notice=notices.append) is None
+    assert notices == []
+    assert list(tmp_path.iterdir()) == []  # no folder named "off" in the working directory
+
+
 def _solve_in_a_fresh_process(cache: Path) -> dict:
     code = (
         "import json, sys, redres\n"

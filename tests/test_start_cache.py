@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 import redres.scenario.start
+from redres.core.cache import user_cache_dir
 from redres.runner import run_scenario
 from redres.scenario.file import builtin_text, load_scenario, parse_scenario
 from redres.scenario.start import meets_pose_1
-from redres.scenario.start_cache import cache_folder, forget_starts, start_key
+from redres.scenario.start_cache import forget_starts, start_key
 
 IK_TEXT = (
     builtin_text("paper-circle")
@@ -87,10 +88,10 @@ def test_a_remembered_start_that_no_longer_meets_pose_1_is_not_used(
 
 def test_the_disk_copy_can_be_turned_off(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("REDRES_CACHE_DIR", "off")
-    assert cache_folder() is None
+    assert user_cache_dir() is None
     monkeypatch.delenv("REDRES_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", "/somewhere")
-    assert cache_folder() == Path("/somewhere/redres")
+    assert user_cache_dir() == Path("/somewhere/redres")
 
 
 def test_the_result_scenario_toml_holds_the_chosen_start(

@@ -27,17 +27,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-CACHE_ENV = "REDRES_CACHE_DIR"
+from redres.core.cache import user_cache_dir
+
 _MEMORY: dict[str, tuple[float, ...]] = {}
-
-
-def cache_folder() -> Path | None:
-    """Where solved starts are kept on disk, ``None`` when turned off."""
-    value = os.environ.get(CACHE_ENV)
-    if value is not None:
-        return None if value.strip().lower() in ("", "off", "0", "none") else Path(value)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "redres"
 
 
 def _files_read(scenario: Any) -> list[str]:
@@ -71,7 +63,7 @@ def _version() -> str:
 
 
 def _read_disk(key: str, n: int) -> tuple[float, ...] | None:
-    folder = cache_folder()
+    folder = user_cache_dir()
     if folder is None:
         return None
     try:
@@ -83,7 +75,7 @@ def _read_disk(key: str, n: int) -> tuple[float, ...] | None:
 
 
 def _write_disk(key: str, q: tuple[float, ...], source: str) -> None:
-    folder = cache_folder()
+    folder = user_cache_dir()
     if folder is None:
         return
     text = json.dumps({"initial_joints": list(q), "scenario": source}) + "\n"

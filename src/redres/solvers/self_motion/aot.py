@@ -43,6 +43,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from redres.core.cache import user_cache_dir
+
 SIGNATURES = {
     "sample": "void(f8[:,::1], f8[::1], f8[:,::1], i8, f8[:,::1], b1, f8[::1], i8[::1], f8[::1], "
     "f8[:,::1], i8[::1], f8[:,::1], f8[::1], b1[::1], b1[::1], f8[::1])",
@@ -63,15 +65,6 @@ _SOURCES = (
     "planar/geometry_kernel.py",
 )
 """The files whose code the module holds, from the package's folder."""
-
-
-def cache_dir() -> Path:
-    """Where compiled modules are kept (module docstring)."""
-    root = os.environ.get("REDRES_CACHE_DIR")
-    if root:
-        return Path(root)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "redres"
 
 
 def _installed(package: str) -> str:
@@ -103,7 +96,9 @@ def load() -> ModuleType | None:
     if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
         return None  # "run interpreted" also means: not compiled ahead of time
     name = module_name()
-    folder = cache_dir()
+    folder = user_cache_dir()
+    if folder is None:  # caches turned off: the JIT path runs
+        return None
     for suffix in importlib.machinery.EXTENSION_SUFFIXES:
         path = folder / f"{name}{suffix}"
         if path.is_file():
@@ -198,7 +193,9 @@ def ensure_built(notice: Any = _notice) -> ModuleType | None:
         return module
     if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0") or _installed("numba") == "absent":
         return None
-    folder = cache_dir()
+    folder = user_cache_dir()
+    if folder is None:  # caches turned off: nothing is written, the JIT path runs
+        return None
     name = module_name()
     try:
         folder.mkdir(parents=True, exist_ok=True)

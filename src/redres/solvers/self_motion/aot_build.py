@@ -10,11 +10,12 @@ import sys
 import warnings
 from pathlib import Path
 
-from redres.solvers.self_motion.aot import SIGNATURES, cache_dir, module_name
+from redres.core.cache import user_cache_dir
+from redres.solvers.self_motion.aot import SIGNATURES, module_name
 
 
 def build(folder: Path | None = None) -> Path:
-    """Compile the kernels into ``folder`` (default :func:`cache_dir`); the module's path."""
+    """Compile the kernels into ``folder`` (default the user cache folder); the module's path."""
     with warnings.catch_warnings():  # pycc is "pending deprecation" since numba 0.57
         warnings.simplefilter("ignore")
         from numba.pycc import CC
@@ -23,7 +24,9 @@ def build(folder: Path | None = None) -> Path:
     from redres.solvers.self_motion import kernel
 
     compile_all()  # kernels calling kernels need numba dispatchers
-    target = folder or cache_dir()
+    target = folder or user_cache_dir()
+    if target is None:
+        raise SystemExit("error: REDRES_CACHE_DIR turns the cache off: no folder to build into")
     target.mkdir(parents=True, exist_ok=True)
     name = module_name()
     cc = CC(name)
