@@ -18,8 +18,10 @@ configuration or a batch):
   configurations (:data:`BATCHED_BOUNDS_FROM`), a capsule fixed on each element's chain frame
   holds the element (batched over configurations with the chain's numpy forward
   kinematics); its distance to the obstacle (the shape's ``broad_phase_distance``) or to the
-  other element's capsule is a lower bound :math:`\ell_p \le d_p`, and pairs with
-  :math:`\ell_p \ge d_{0,p} + m` are capped without a distance query;
+  other element's capsule is a lower bound :math:`\ell_p \le d_p` where it is positive (all
+  that matters: caps are), and pairs with :math:`\ell_p \ge d_{0,p} + m` are capped without
+  a distance query. The bounds of a batch are one compiled loop over configurations and
+  pairs where numba is installed (:mod:`redres.spatial.broad_phase`);
 * **narrow phase**: the other pairs get coal's signed distance with witness points
   :math:`p_1` (on the robot element) and :math:`p_2`, normal :math:`\hat n` from 1 to 2.
 
@@ -38,16 +40,17 @@ import numpy as np
 
 from redres.core.robot import FloatArray
 from redres.errors import MissingExtraError
+from redres.spatial.broad_phase import CapsuleBounds
 from redres.spatial.chain import SerialChain
 from redres.spatial.collision_pairs import PairSet
-from redres.spatial.distances import segment_segment_distance
 from redres.spatial.meshes import bvh_model, convex_hull, import_coal, tighten
 from redres.spatial.robot_geometry import GeometryError, LinkGeometry, bounding_capsule
 from redres.spatial.shapes.base import SpatialShape
 
-BATCHED_BOUNDS_FROM = 16
-"""From this many configurations a batch takes the capsule broad phase, hulls or not
-(``benchmarks/bench_collision.py``: 1,000 configurations cost about 30 % less CPU so)."""
+BATCHED_BOUNDS_FROM = 8
+"""From this many configurations a batch takes the capsule broad phase, hulls or not: with the
+compiled bounds, 8 configurations of ``ur5-cell`` cost about as much either way, 64 half as
+much CPU as coal's margin test one configuration at a time."""
 
 
 def import_pinocchio() -> Any:
@@ -165,7 +168,7 @@ class CollisionModel:
         self._results = list(self._gdata.collisionResults)
         self._cap_list = [float(c) for c in self.caps]
         # Which broad phase: coal's margin test is cheap on convex shapes and dear on BVH
-        # meshes, where the numpy capsule bounds (batched) win (benchmarks/bench_collision.py).
+        # meshes, where the capsule bounds (batched) win (benchmarks/bench_collision.py).
         choice = broad_phase or ("capsules" if exact_meshes else "margin_test")
         if choice not in ("margin_test", "capsules"):
             raise ValueError(f"broad_phase must be 'margin_test' or 'capsules', not {choice!r}")
@@ -174,13 +177,13 @@ class CollisionModel:
         self._local_a = np.array(ends_a).reshape(-1, 3)
         self._local_b = np.array(ends_b).reshape(-1, 3)
         self._radii = np.array(radii, dtype=float)
-        self._obstacles = obstacles
         self._first = np.array([p.first for p in pair_set.pairs], dtype=int)
         self._second = np.array([p.second for p in pair_set.pairs], dtype=int)
         self._with_obstacle = np.array([p.with_obstacle for p in pair_set.pairs], dtype=bool)
-        self._obstacle_pairs = np.flatnonzero(self._with_obstacle)
-        self._self_pairs = np.flatnonzero(~self._with_obstacle)
         self.labels = tuple(p.label for p in pair_set.pairs)
+        self._bounds = CapsuleBounds(
+            self._frames, self._local_a, self._local_b, self._radii, pair_set.pairs, obstacles
+        )
         self._exact_meshes = exact_meshes
 
     @staticmethod
@@ -221,23 +224,9 @@ class CollisionModel:
 
     def lower_bounds(self, rot: FloatArray, pos: FloatArray) -> FloatArray:
         r"""Broad-phase bounds :math:`\ell_p \le d_p` ``(B, P)`` [m] from chain frames: each
-        element's bounding capsule against the obstacle (the shape's own cheap bound) or
-        against the other element's capsule (segment distance minus both radii)."""
-        frame_rot, frame_pos = rot[:, self._frames], pos[:, self._frames]
-        a = frame_pos + np.einsum("bkij,kj->bki", frame_rot, self._local_a)
-        b = frame_pos + np.einsum("bkij,kj->bki", frame_rot, self._local_b)
-        bound = np.empty((rot.shape[0], self.n_pairs))
-        if self._obstacle_pairs.size:
-            per_obstacle = np.stack(
-                [o.broad_phase_distance(a, b, self._radii) for o in self._obstacles], axis=-1
-            )  # (B, elements, obstacles)
-            pairs = self._obstacle_pairs
-            bound[:, pairs] = per_obstacle[:, self._first[pairs], self._second[pairs]]
-        if self._self_pairs.size:
-            i, j = self._first[self._self_pairs], self._second[self._self_pairs]
-            gap = segment_segment_distance(a[:, i], b[:, i], a[:, j], b[:, j])
-            bound[:, self._self_pairs] = gap - self._radii[i] - self._radii[j]
-        return bound
+        element's bounding capsule against the obstacle or the other element's capsule
+        (:class:`redres.spatial.broad_phase.CapsuleBounds`)."""
+        return self._bounds(rot, pos)
 
     def _narrow(self, q: FloatArray, pairs: np.ndarray, placed: bool = False) -> list[Any]:
         """coal's signed distance of ``pairs`` at q (``placed``: the geometry is already there)."""

@@ -14,8 +14,9 @@ Each shape is one module (:mod:`.sphere`, :mod:`.capsule`, :mod:`.box`, :mod:`.c
   Jacobian asks for; compiled for boxes and cylinders, :mod:`.contact`);
 * a coal collision object and its placement (:meth:`SpatialShape.coal_geometry`) for the
   collision-geometry clearance and for the verifier;
-* a cheap lower bound of the capsule distance (:meth:`SpatialShape.broad_phase_distance`), a
-  bounding sphere, and edges for drawing.
+* a cheap lower bound of the capsule distance (:meth:`SpatialShape.broad_phase_distance`, and
+  the same as primitives for the compiled broad phase, :meth:`SpatialShape.bounding_primitives`),
+  a bounding sphere, and edges for drawing.
 
 The assemblers (:func:`redres.spatial.obstacles.capsule_clearances`,
 :class:`redres.spatial.problem.SpatialProblem`, the collision model) loop over shapes they
@@ -54,6 +55,11 @@ class SpatialShape(Protocol):
 
     def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
         """A cheap lower bound ``(..., k)`` [m] of :meth:`capsule_distance` (broad phase)."""
+        ...
+
+    def bounding_primitives(self) -> tuple[tuple[int, tuple[float, ...]], ...]:
+        """The same bound as primitives that each hold the shape, ``(code, numbers)`` of
+        :mod:`redres.spatial.broad_phase` (its compiled kernel takes the largest bound)."""
         ...
 
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -12,6 +12,7 @@ import numpy as np
 
 from redres.core.robot import FloatArray
 from redres.scenario.schema import Table
+from redres.spatial import broad_phase
 from redres.spatial.distances import box_sdf_gradient, segment_box_contact
 from redres.spatial.rotations import quaternion_to_matrix
 from redres.spatial.shapes import contact
@@ -105,6 +106,11 @@ class BoxObstacle:
         gap = np.maximum(np.minimum(pa, pb) - half, -np.maximum(pa, pb) - half)
         bound = np.maximum(np.max(gap, axis=-1), -float(np.min(half)))
         return np.asarray(bound - radius)
+
+    def bounding_primitives(self) -> tuple[tuple[int, tuple[float, ...]], ...]:
+        center, half = self._center_half
+        numbers = (*center.tolist(), *self.rotation.reshape(-1).tolist(), *half.tolist())
+        return ((broad_phase.BOX, numbers),)
 
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         _, point, unit = self.capsule_contact(a, b, np.zeros(np.shape(a)[0]))

@@ -10,6 +10,7 @@ import numpy as np
 
 from redres.core.robot import FloatArray
 from redres.scenario.schema import Table
+from redres.spatial import broad_phase
 from redres.spatial.distances import capsule_capsule_distance, segment_segment_closest
 from redres.spatial.shapes.base import (
     circle_edges,
@@ -63,6 +64,9 @@ class CapsuleObstacle:
     def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
         """A cheap lower bound of :meth:`capsule_distance`: here the exact value."""
         return self.capsule_distance(a, b, radius)
+
+    def bounding_primitives(self) -> tuple[tuple[int, tuple[float, ...]], ...]:
+        return ((broad_phase.CAPSULE, (*self.start, *self.end, self.radius)),)
 
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         _, point, unit = self.capsule_contact(a, b, np.zeros(np.shape(a)[0]))

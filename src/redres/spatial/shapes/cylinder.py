@@ -23,6 +23,7 @@ import numpy as np
 
 from redres.core.robot import FloatArray
 from redres.scenario.schema import Table
+from redres.spatial import broad_phase
 from redres.spatial.distances import capsule_capsule_distance, to_box_frame
 from redres.spatial.rotations import quaternion_to_matrix
 from redres.spatial.shapes import contact
@@ -151,6 +152,12 @@ class CylinderObstacle:
         axis = 0.5 * self.length * self.rotation[:, 2]
         c = np.array(self.center)
         return capsule_capsule_distance(a, b, radius, c - axis, c + axis, self.radius)
+
+    def bounding_primitives(self) -> tuple[tuple[int, tuple[float, ...]], ...]:
+        axis = 0.5 * self.length * self.rotation[:, 2]
+        c = np.array(self.center)
+        ends = (*(c - axis).tolist(), *(c + axis).tolist())
+        return ((broad_phase.CAPSULE, (*ends, self.radius)),)
 
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         _, point, unit = self.capsule_contact(a, b, np.zeros(np.shape(a)[0]))

@@ -16,6 +16,7 @@ import numpy as np
 
 from redres.core.robot import FloatArray
 from redres.scenario.schema import Table
+from redres.spatial import broad_phase
 from redres.spatial.shapes.base import read_name
 
 DRAWN_HALF_WIDTH_M = 0.5
@@ -50,6 +51,9 @@ class HalfspaceObstacle:
     def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
         """A cheap lower bound of :meth:`capsule_distance`: here the exact value."""
         return self.capsule_distance(a, b, radius)
+
+    def bounding_primitives(self) -> tuple[tuple[int, tuple[float, ...]], ...]:
+        return ((broad_phase.HALFSPACE, (*self.normal, self.offset)),)
 
     def capsule_contact(
         self, a: FloatArray, b: FloatArray, radius: FloatArray

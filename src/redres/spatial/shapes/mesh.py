@@ -20,10 +20,12 @@ import numpy as np
 from redres.core.robot import FloatArray
 from redres.scenario.package_data import PackageDataError, package_file
 from redres.scenario.schema import Table
+from redres.spatial import broad_phase
 from redres.spatial.distances import capsule_sphere_distance
 from redres.spatial.meshes import MeshError, bvh_model, convex_hull, load_mesh, signed_distance
 from redres.spatial.rotations import quaternion_to_matrix
 from redres.spatial.shapes.base import pose_matrix, read_name, read_point, read_quaternion, z_to
+from redres.spatial.shapes.box import BoxObstacle
 
 
 def mesh_path(table: Table, folder: Path) -> tuple[str, Path]:
@@ -126,10 +128,34 @@ class MeshObstacle:
         return out.reshape(shape[:-1])
 
     def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
-        """A lower bound of :meth:`capsule_distance`: the distance from the mesh's bounding
-        ball."""
+        """A lower bound of :meth:`capsule_distance`: the larger of the distances from the
+        mesh's bounding ball and from its box (both hold the hull, so both are bounds; the box
+        is the tighter one for flat or ring-shaped meshes, the ball for round ones)."""
         center, ball = self.bounding_sphere()
-        return capsule_sphere_distance(a, b, radius, center, ball)
+        round_bound = capsule_sphere_distance(a, b, radius, center, ball)
+        return np.maximum(round_bound, self.bounding_box().broad_phase_distance(a, b, radius))
+
+    def bounding_primitives(self) -> tuple[tuple[int, tuple[float, ...]], ...]:
+        center, ball = self.bounding_sphere()
+        ends = (*center.tolist(), *center.tolist())
+        return ((broad_phase.CAPSULE, (*ends, ball)), *self.bounding_box().bounding_primitives())
+
+    def bounding_box(self) -> BoxObstacle:
+        """The box of the vertices in the mesh frame, placed as the mesh is."""
+        cached = self.__dict__.get("_box")
+        if cached is None:
+            lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+            pose = self.pose
+            center = pose[:3, :3] @ (0.5 * (lo + hi)) + pose[:3, 3]
+            size = np.maximum(hi - lo, 1e-12)  # a flat mesh: a box of (almost) no thickness
+            cached = BoxObstacle(
+                (float(center[0]), float(center[1]), float(center[2])),
+                (float(size[0]), float(size[1]), float(size[2])),
+                self.orientation,
+                self.name,
+            )
+            object.__setattr__(self, "_box", cached)
+        return cached
 
     def capsule_contact(
         self, a: FloatArray, b: FloatArray, radius: FloatArray

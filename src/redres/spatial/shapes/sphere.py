@@ -10,6 +10,7 @@ import numpy as np
 
 from redres.core.robot import FloatArray
 from redres.scenario.schema import Table
+from redres.spatial import broad_phase
 from redres.spatial.distances import capsule_sphere_distance
 from redres.spatial.shapes.base import circle_edges, pose_matrix, read_name, read_point, unit_away
 
@@ -35,6 +36,9 @@ class SphereObstacle:
     def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
         """A cheap lower bound of :meth:`capsule_distance`: here the exact value."""
         return self.capsule_distance(a, b, radius)
+
+    def bounding_primitives(self) -> tuple[tuple[int, tuple[float, ...]], ...]:
+        return ((broad_phase.CAPSULE, (*self.center, *self.center, self.radius)),)
 
     def capsule_contact(
         self, a: FloatArray, b: FloatArray, radius: FloatArray
