@@ -2,8 +2,9 @@
 
 Plain Python (no pytest): prints the machine, then
 
-* the capsule path: capsule against box, cylinder, capsule, sphere and half-space with the
-  witness point and gradient (``capsule_contact``), per pair, as a solver asks for them (the
+* the capsule path: capsule against box, cylinder, capsule, sphere, half-space and mesh (the
+  fixture of ``benchmarks/data/ur5-torch-fixture.toml``, coal on its hull) with the witness
+  point and gradient (``capsule_contact``), per pair, as a solver asks for them (the
   6 capsules of one configuration of ``benchmarks/data/ur5-torch-cell.toml``) and for 100,000
   capsules at once; the compiled kernels and the NumPy path;
 * hull against box through coal: one signed distance with witness points of a link hull and
@@ -48,6 +49,7 @@ from redres.spatial.problem import SpatialProblem, build_spatial_problem  # noqa
 from redres.spatial.shapes import (  # noqa: E402
     CapsuleObstacle,
     CylinderObstacle,
+    MeshObstacle,
     SphereObstacle,
     contact,
 )
@@ -96,9 +98,11 @@ def capsule_path(repeats: int) -> None:
     here = os.path.dirname(os.path.abspath(__file__))
     scenario = load_scenario(os.path.join(here, "data", "ur5-torch-cell.toml"))
     cell = build_spatial_problem(scenario)
+    fixture = load_scenario(os.path.join(here, "data", "ur5-torch-fixture.toml")).obstacles
     shapes = list(cell.obstacles) + [
         CylinderObstacle((0.3, 0.2, 0.3), 0.05, 0.4, (0.96, 0.2, 0.0, 0.2), "post"),
         CapsuleObstacle((0.3, -0.2, 0.1), (0.3, 0.2, 0.5), 0.04, "bar"),
+        next(shape for shape in fixture if shape.kind == "mesh"),  # coal on its hull
     ]
     rng = np.random.default_rng(1)
     qs = cell.initial_joints + rng.uniform(-0.3, 0.3, (repeats, cell.n_joints))
@@ -112,20 +116,21 @@ def capsule_path(repeats: int) -> None:
         contact.USE_COMPILED = compiled
         label = "compiled" if compiled and contact.kernels() is not None else "numpy"
         for shape in shapes:
-            if isinstance(shape, SphereObstacle) and not compiled:
-                continue  # closed form in NumPy either way
+            if isinstance(shape, SphereObstacle | MeshObstacle) and not compiled:
+                continue  # closed form in NumPy, or coal, either way
             shape.capsule_contact(*segments[0], radii)  # compile or load the kernel
 
             def one(ab, shape=shape):
                 return shape.capsule_contact(ab[0], ab[1], radii)
 
             per_pose = median_us(one, segments) / k
+            many = big_r.size if shape.kind != "mesh" else 10_000  # coal: one call a capsule
             start = time.perf_counter()
-            shape.capsule_contact(big_a, big_b, big_r)
-            batch = (time.perf_counter() - start) / big_r.size * 1e6
+            shape.capsule_contact(big_a[:many], big_b[:many], big_r[:many])
+            batch = (time.perf_counter() - start) / many * 1e6
             print(
                 f"capsule-{shape.kind:9s} {label:8s} with witness: {per_pose:6.2f} us a pair "
-                f"({k} capsules a call), {batch:6.3f} us a pair in a batch of 100,000"
+                f"({k} capsules a call), {batch:6.3f} us a pair in a batch of {many:,}"
             )
     contact.USE_COMPILED = True
 

@@ -143,3 +143,49 @@ def signed_distance(
     tighten(request)
     distance = coal.distance(g1, transform(pose1), g2, transform(pose2), request, result)
     return float(distance), np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
+
+
+def _z_frames(axis: FloatArray, length: FloatArray) -> FloatArray:
+    """Rotations ``(k, 3, 3)`` taking the z-axis along each row of ``axis`` (lengths
+    ``length``): :func:`redres.spatial.shapes.base.z_to` of many directions at once."""
+    z = np.where(
+        (length > 1e-300)[:, None], axis / np.where(length > 1e-300, length, 1.0)[:, None], 0.0
+    )
+    z[length <= 1e-300] = (0.0, 0.0, 1.0)
+    helper = np.where((np.abs(z[:, 0]) < 0.9)[:, None], (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    return np.ascontiguousarray(np.stack([x, np.cross(z, x), z], axis=2))
+
+
+def capsule_distances(
+    geometry: Any, pose: FloatArray, a: FloatArray, b: FloatArray, radius: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """coal's signed distances ``(k,)`` [m] of capsules ``([a_k, b_k], r_k)`` (base frame,
+    ``(k, 3)``) from a geometry placed at ``pose``, and the witness points ``(k, 3)`` on the
+    capsules and on the geometry.
+
+    One tightened request and one placement of the geometry serve every capsule, and the
+    capsules' frames (z along b - a, centred) come from array operations, so what is left per
+    capsule is coal's own call."""
+    coal = import_coal()
+    a = np.asarray(a, dtype=float).reshape(-1, 3)
+    b = np.asarray(b, dtype=float).reshape(-1, 3)
+    r = np.broadcast_to(np.asarray(radius, dtype=float), (a.shape[0],)).tolist()
+    axis = b - a
+    length = np.sqrt(np.sum(axis * axis, axis=1))
+    rotations = _z_frames(axis, length)
+    centres = 0.5 * (a + b)
+    request = coal.DistanceRequest()
+    tighten(request)
+    placed = transform(pose)
+    values = np.empty(a.shape[0])
+    on_capsule, on_geometry = np.empty_like(a), np.empty_like(a)
+    for k, (rk, lk) in enumerate(zip(r, length.tolist(), strict=True)):
+        result = coal.DistanceResult()
+        capsule_pose = coal.Transform3s(rotations[k], centres[k])
+        capsule = coal.Capsule(rk, lk)
+        values[k] = coal.distance(capsule, capsule_pose, geometry, placed, request, result)
+        on_capsule[k] = result.getNearestPoint1()
+        on_geometry[k] = result.getNearestPoint2()
+    return values, on_capsule, on_geometry

@@ -22,9 +22,9 @@ from redres.scenario.package_data import PackageDataError, package_file
 from redres.scenario.schema import Table
 from redres.spatial import broad_phase
 from redres.spatial.distances import capsule_sphere_distance
-from redres.spatial.meshes import MeshError, bvh_model, convex_hull, load_mesh, signed_distance
+from redres.spatial.meshes import MeshError, bvh_model, capsule_distances, convex_hull, load_mesh
 from redres.spatial.rotations import quaternion_to_matrix
-from redres.spatial.shapes.base import pose_matrix, read_name, read_point, read_quaternion, z_to
+from redres.spatial.shapes.base import pose_matrix, read_name, read_point, read_quaternion
 from redres.spatial.shapes.box import BoxObstacle
 
 
@@ -103,29 +103,21 @@ class MeshObstacle:
         geometry = bvh_model(self.vertices, self.faces) if exact else self._hull()
         return geometry, self.pose
 
-    def _capsule_query(
-        self, a: FloatArray, b: FloatArray, radius: float
-    ) -> tuple[float, FloatArray, FloatArray]:
-        from redres.spatial.meshes import import_coal
-
-        coal = import_coal()
-        capsule = coal.Capsule(float(radius), float(np.linalg.norm(b - a)))
-        placed = pose_matrix(z_to(b - a), 0.5 * (a + b))
-        return signed_distance(capsule, placed, self._hull(), self.pose)
+    def _capsule_queries(
+        self, a: FloatArray, b: FloatArray, radius: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """coal's distances of capsules ``(k, 3)`` from the hull and their witness points."""
+        return capsule_distances(self._hull(), self.pose, a, b, radius)
 
     def capsule_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
-        """Signed distance from the convex hull (coal GJK/EPA), one query per capsule."""
+        """Signed distance from the convex hull (coal GJK/EPA), one coal call per capsule."""
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
         shape = np.broadcast_shapes(a.shape, b.shape)
-        flat_a = np.broadcast_to(a, shape).reshape(-1, shape[-2], 3)
-        flat_b = np.broadcast_to(b, shape).reshape(-1, shape[-2], 3)
-        r = np.broadcast_to(np.asarray(radius, dtype=float), (shape[-2],))
-        out = np.empty(flat_a.shape[:2])
-        for i in range(out.shape[0]):
-            for k in range(out.shape[1]):
-                out[i, k] = self._capsule_query(flat_a[i, k], flat_b[i, k], r[k])[0]
-        return out.reshape(shape[:-1])
+        flat_a = np.broadcast_to(a, shape).reshape(-1, 3)
+        flat_b = np.broadcast_to(b, shape).reshape(-1, 3)
+        r = np.broadcast_to(np.asarray(radius, dtype=float), shape[:-1]).reshape(-1)
+        return self._capsule_queries(flat_a, flat_b, r)[0].reshape(shape[:-1])
 
     def broad_phase_distance(self, a: FloatArray, b: FloatArray, radius: FloatArray) -> FloatArray:
         """A lower bound of :meth:`capsule_distance`: the larger of the distances from the
@@ -168,31 +160,27 @@ class MeshObstacle:
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
         r = np.broadcast_to(np.asarray(radius, dtype=float), (a.shape[0],))
-        values, points, units = np.empty(a.shape[0]), np.empty_like(a), np.empty_like(a)
-        for k in range(a.shape[0]):
-            distance, p1, p2 = self._capsule_query(a[k], b[k], r[k])
-            gap = p1 - p2
-            norm = float(np.linalg.norm(gap))
-            values[k] = distance
-            if distance > 1e-9 and norm > 1e-12:
-                units[k] = gap / norm
-                points[k] = p1 + r[k] * units[k]
-            else:
-                x, unit = self.capsule_witness(a[k : k + 1], b[k : k + 1])
-                points[k], units[k] = x[0], unit[0]
+        values, p1, p2 = self._capsule_queries(a, b, r)
+        gap = p1 - p2
+        norm = np.linalg.norm(gap, axis=1)
+        apart = (values > 1e-9) & (norm > 1e-12)
+        units = gap / np.where(apart, norm, 1.0)[:, None]
+        points = p1 + r[:, None] * units
+        if not np.all(apart):
+            x, unit = self.capsule_witness(a[~apart], b[~apart])
+            points[~apart], units[~apart] = x, unit
         return values, points, units
 
     def capsule_witness(self, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
         r"""Axis point :math:`x = p_1 + r\,\hat u` and :math:`\hat u = (p_1 - p_2)/\|p_1 - p_2\|`
         from coal's witness points, with a zero-radius capsule (so p_1 lies on the axis)."""
-        points, units = [], []
-        for ak, bk in zip(a, b, strict=True):
-            distance, p1, p2 = self._capsule_query(ak, bk, 0.0)
-            gap = p1 - p2
-            norm = float(np.linalg.norm(gap))
-            units.append(gap / norm * np.sign(distance) if norm > 1e-12 else np.zeros(3))
-            points.append(p1)
-        return np.array(points).reshape(-1, 3), np.array(units).reshape(-1, 3)
+        a = np.asarray(a, dtype=float).reshape(-1, 3)
+        b = np.asarray(b, dtype=float).reshape(-1, 3)
+        distance, p1, p2 = self._capsule_queries(a, b, np.zeros(a.shape[0]))
+        gap = p1 - p2
+        norm = np.linalg.norm(gap, axis=1)
+        scale = np.where(norm > 1e-12, np.sign(distance) / np.where(norm > 1e-12, norm, 1.0), 0.0)
+        return p1, gap * scale[:, None]
 
     def bounding_sphere(self) -> tuple[FloatArray, float]:
         cached = self.__dict__.get("_ball")
