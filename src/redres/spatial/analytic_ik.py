@@ -188,25 +188,47 @@ class BranchSolver:
         for k in range(b):  # one robot serves every locked value folded into the tool
             key = () if self._fold else tuple(values[k].tolist())
             groups.setdefault(key, []).append(k)
-        free = list(self.free)
         for key, rows in groups.items():
             robot = self._robot(key)
             if len(rows) == 1:
                 solutions = [robot.IK(poses[rows[0]])]
             else:
                 solutions = robot.IK_batched([poses[k] for k in rows], 1)
-            for k, sol in zip(rows, solutions, strict=True):
-                qs = np.asarray(sol.Q, dtype=float)
-                qs = qs.reshape(-1, qs.shape[-1] if qs.size else 6)
-                qs = qs[~np.asarray(sol.is_LS, dtype=bool).reshape(-1)][:MAX_BRANCHES]
-                block = np.empty((qs.shape[0], self.chain.n_joints))
-                if qs.shape[1] == self.chain.n_joints:
-                    block[:] = qs
-                else:  # the free joints only: put the locked values back
-                    block[:, free] = qs
-                    block[:, list(self.locked)] = values[k]
-                out[k, : block.shape[0]] = block
+            self._place(solutions, rows, values, out)
         return out
+
+    def _place(
+        self, solutions: list[Any], rows: list[int], values: FloatArray, out: FloatArray
+    ) -> None:
+        """EAIK's exact solutions (not ``is_LS``) of the poses ``rows`` into ``out[rows]``, in
+        EAIK's order, at most ``MAX_BRANCHES`` a pose, the locked joints at ``values[rows]``;
+        in array operations over every solution at once (poses have 0 to 16 of them)."""
+        n = self.chain.n_joints
+        found = [np.asarray(sol.Q, dtype=float) for sol in solutions]
+        width = next((q.shape[-1] for q in found if q.size), 0)
+        if width == 0:
+            return
+        counts = np.array([q.size // width for q in found])
+        q = np.concatenate([x.reshape(-1, width) for x in found])
+        exact = ~np.concatenate(
+            [np.asarray(sol.is_LS, dtype=bool).reshape(-1) for sol in solutions]
+        )
+        pose = np.repeat(np.arange(len(found)), counts)[exact]
+        q = q[exact]
+        # Rank of each exact solution among its pose's (poses in order, so a running index
+        # minus the index of the pose's first one).
+        first = np.searchsorted(pose, np.arange(len(found)))
+        rank = np.arange(pose.size) - first[pose]
+        kept = rank < MAX_BRANCHES
+        pose, rank, q = pose[kept], rank[kept], q[kept]
+        target = np.asarray(rows)[pose]
+        if width == n:
+            out[target, rank] = q
+        else:  # the free joints only: put the locked values back
+            block = np.empty((q.shape[0], n))
+            block[:, list(self.free)] = q
+            block[:, list(self.locked)] = values[target]
+            out[target, rank] = block
 
     # -- numeric fallback -------------------------------------------------------------------
     def _numeric(
