@@ -47,10 +47,10 @@ from redres.spatial.meshes import bvh_model, convex_hull, import_coal, tighten
 from redres.spatial.robot_geometry import GeometryError, LinkGeometry, bounding_capsule
 from redres.spatial.shapes.base import SpatialShape
 
-BATCHED_BOUNDS_FROM = 8
+BATCHED_BOUNDS_FROM = 16
 """From this many configurations a batch takes the capsule broad phase, hulls or not: with the
-compiled bounds, 8 configurations of ``ur5-cell`` cost about as much either way, 64 half as
-much CPU as coal's margin test one configuration at a time."""
+compiled bounds, 16 configurations of ``ur5-cell`` cost about 35 % less CPU so than coal's
+margin test one configuration at a time, 64 about half (8 about the same)."""
 
 
 def import_pinocchio() -> Any:
