@@ -163,3 +163,30 @@ def test_the_cells_batch_is_the_same_with_and_without_the_compiled_bounds(monkey
     np.testing.assert_allclose(compiled, model.lower_bounds(rot, pos), atol=1e-12)
     np.testing.assert_array_equal(values, model.clearances(qs))
     assert 0 < np.count_nonzero(compiled < model.caps) < compiled.size
+
+
+def test_the_elements_points_tighten_the_bounds_and_hold() -> None:
+    """ur5-cell (hulls): the second bounds, from the hulls' vertices, leave fewer pairs to coal
+    than the capsules, and never exceed the distance they bound where they are positive."""
+    pytest.importorskip("pinocchio")
+    pytest.importorskip("coal")
+    from redres.scenario.file import builtin_text, parse_scenario
+    from redres.spatial.problem import build_spatial_problem
+
+    text = builtin_text("ur5-cell")
+    problem = build_spatial_problem(parse_scenario(text, source="<ur5-cell>"))
+    model = problem.collision
+    assert model is not None
+    margin = text.replace("[clearance]\n", "[clearance]\nbroad_phase_margin = 100\n")
+    wide = build_spatial_problem(parse_scenario(margin, source="<ur5-cell, no cap>"))
+    rng = np.random.default_rng(15)
+    q0 = np.asarray(problem.initial_joints)
+    qs = q0 + rng.uniform(-0.2, 0.2, (48, q0.size))
+    rot, pos = problem.spatial_chain.frames(qs)
+    rows, pairs = np.nonzero(model.lower_bounds(rot, pos) < model.caps)
+    tight = model._bounds.tighter(rot, pos, rows, pairs)
+    exact = wide.clearances(qs)[rows, pairs]  # every pair's coal distance (cap 100 m up)
+    apart = tight > 0.0
+    assert apart.sum() > 20
+    assert np.all(tight[apart] <= exact[apart] + 1e-9)
+    assert np.count_nonzero(tight < model.caps[pairs]) < 0.9 * rows.size

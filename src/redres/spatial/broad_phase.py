@@ -79,7 +79,7 @@ def _point_segment(
     return math.sqrt(gx * gx + gy * gy + gz * gz)
 
 
-def _segment_distance(
+def _segment_closest(
     p1x: float,
     p1y: float,
     p1z: float,
@@ -92,10 +92,11 @@ def _segment_distance(
     d2x: float,
     d2y: float,
     d2z: float,
-) -> float:
-    r"""Distance between segments :math:`[p_1, p_1 + d_1]` and :math:`[p_2, p_2 + d_2]`, the
-    scalar form of :func:`redres.spatial.distances.segment_segment_distance` (scalars, not
-    arrays: no array views in the compiled loop)."""
+) -> tuple[float, float, float]:
+    r"""Distance between segments :math:`[p_1, p_1 + d_1]` and :math:`[p_2, p_2 + d_2]` and
+    the parameters (s, t) of the closest points the closed form finds, the scalar form of
+    :func:`redres.spatial.distances.segment_segment_distance` (scalars, not arrays: no array
+    views in the compiled loop)."""
     rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
     a = d1x * d1x + d1y * d1y + d1z * d1z
     e = d2x * d2x + d2y * d2y + d2z * d2z
@@ -131,7 +132,25 @@ def _segment_distance(
             _point_segment(q2x, q2y, q2z, p1x, p1y, p1z, d1x, d1y, d1z),
         )
         distance = min(distance, ends)
-    return distance
+    return distance, s, t
+
+
+def _segment_distance(
+    p1x: float,
+    p1y: float,
+    p1z: float,
+    d1x: float,
+    d1y: float,
+    d1z: float,
+    p2x: float,
+    p2y: float,
+    p2z: float,
+    d2x: float,
+    d2y: float,
+    d2z: float,
+) -> float:
+    """The distance of :func:`_segment_closest`."""
+    return _segment_closest(p1x, p1y, p1z, d1x, d1y, d1z, p2x, p2y, p2z, d2x, d2y, d2z)[0]
 
 
 def _box_bound(ends: Any, k: int, radius: float, rows: Any, m: int) -> float:
@@ -243,6 +262,146 @@ def capsule_bounds_kernel(
                 out[c, k] = bound
 
 
+def _support(
+    points: Any, lo: int, hi: int, rot: Any, pos: Any, ux: float, uy: float, uz: float
+) -> tuple[float, float]:
+    r"""Smallest and largest :math:`u \cdot (R x + p)` over ``points[lo:hi]``."""
+    # u . (R x + p) = (R^T u) . x + u . p
+    wx = rot[0, 0] * ux + rot[1, 0] * uy + rot[2, 0] * uz
+    wy = rot[0, 1] * ux + rot[1, 1] * uy + rot[2, 1] * uz
+    wz = rot[0, 2] * ux + rot[1, 2] * uy + rot[2, 2] * uz
+    shift = pos[0] * ux + pos[1] * uy + pos[2] * uz
+    low, high = math.inf, -math.inf
+    for v in range(lo, hi):
+        value = wx * points[v, 0] + wy * points[v, 1] + wz * points[v, 2]
+        low = min(low, value)
+        high = max(high, value)
+    return low + shift, high + shift
+
+
+def _primitive_support_bound(
+    points: Any, lo: int, hi: int, rot: Any, pos: Any, ends: Any, code: int, row: Any
+) -> float:
+    """Separation along one or three axes of the points ``[lo, hi)`` (placed by rot, pos) and
+    a primitive ``row``: a half-space's exactly, a box's along its axes, a capsule's along the
+    line from its axis to the element capsule's (``ends``: that capsule's a and b)."""
+    if code == HALFSPACE:
+        return _support(points, lo, hi, rot, pos, row[0], row[1], row[2])[0] - row[3]
+    if code == BOX:
+        gap = -math.inf
+        for i in range(3):
+            ux, uy, uz = row[3 + i], row[6 + i], row[9 + i]  # the box's axis i
+            low, high = _support(points, lo, hi, rot, pos, ux, uy, uz)
+            centre = row[0] * ux + row[1] * uy + row[2] * uz
+            gap = max(gap, low - (centre + row[12 + i]), (centre - row[12 + i]) - high)
+        return gap
+    _, s, t = _segment_closest(
+        ends[0],
+        ends[1],
+        ends[2],
+        ends[3] - ends[0],
+        ends[4] - ends[1],
+        ends[5] - ends[2],
+        row[0],
+        row[1],
+        row[2],
+        row[3] - row[0],
+        row[4] - row[1],
+        row[5] - row[2],
+    )
+    ux = ends[0] + s * (ends[3] - ends[0]) - (row[0] + t * (row[3] - row[0]))
+    uy = ends[1] + s * (ends[4] - ends[1]) - (row[1] + t * (row[4] - row[1]))
+    uz = ends[2] + s * (ends[5] - ends[2]) - (row[2] + t * (row[5] - row[2]))
+    norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if norm < 1e-12:
+        return -math.inf
+    ux, uy, uz = ux / norm, uy / norm, uz / norm  # from the primitive to the element
+    low = _support(points, lo, hi, rot, pos, ux, uy, uz)[0]
+    top = max(row[0] * ux + row[1] * uy + row[2] * uz, row[3] * ux + row[4] * uy + row[5] * uz)
+    return low - top - row[6]
+
+
+def point_bounds_kernel(
+    frame_rot: FloatArray,
+    frame_pos: FloatArray,
+    frames: Any,
+    local_a: FloatArray,
+    local_b: FloatArray,
+    first: Any,
+    second: Any,
+    start: Any,
+    stop: Any,
+    codes: Any,
+    rows: FloatArray,
+    point_start: Any,
+    point_stop: Any,
+    points: FloatArray,
+    configurations: Any,
+    pairs: Any,
+    out: FloatArray,
+) -> None:
+    r"""``out[m]``: a bound of pair ``pairs[m]`` at configuration ``configurations[m]`` from
+    the points that hold each element (``points[point_start[e]:point_stop[e]]``, chain frame):
+    the separation of two point sets, or of a point set and the obstacle's primitives, along
+    an axis (the one joining the elements' capsule axes; a primitive's own), each a lower
+    bound of the distance where it is positive (:meth:`CapsuleBounds.tighter`)."""
+    ends = np.empty(6)
+    other = np.empty(6)
+    for m in range(pairs.shape[0]):
+        c, k = configurations[m], pairs[m]
+        i, j = first[k], second[k]
+        fi = frames[i]
+        rot_i, pos_i = frame_rot[c, fi], frame_pos[c, fi]
+        for r in range(3):
+            ends[r] = pos_i[r]
+            ends[3 + r] = pos_i[r]
+            for q in range(3):
+                ends[r] += rot_i[r, q] * local_a[i, q]
+                ends[3 + r] += rot_i[r, q] * local_b[i, q]
+        lo, hi = point_start[i], point_stop[i]
+        bound = -math.inf
+        if j >= 0:
+            fj = frames[j]
+            rot_j, pos_j = frame_rot[c, fj], frame_pos[c, fj]
+            for r in range(3):
+                other[r] = pos_j[r]
+                other[3 + r] = pos_j[r]
+                for q in range(3):
+                    other[r] += rot_j[r, q] * local_a[j, q]
+                    other[3 + r] += rot_j[r, q] * local_b[j, q]
+            # The axis from i's capsule axis to j's, as for a capsule primitive of radius 0.
+            _, s, t = _segment_closest(
+                ends[0],
+                ends[1],
+                ends[2],
+                ends[3] - ends[0],
+                ends[4] - ends[1],
+                ends[5] - ends[2],
+                other[0],
+                other[1],
+                other[2],
+                other[3] - other[0],
+                other[4] - other[1],
+                other[5] - other[2],
+            )
+            ux = other[0] + t * (other[3] - other[0]) - (ends[0] + s * (ends[3] - ends[0]))
+            uy = other[1] + t * (other[4] - other[1]) - (ends[1] + s * (ends[4] - ends[1]))
+            uz = other[2] + t * (other[5] - other[2]) - (ends[2] + s * (ends[5] - ends[2]))
+            norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+            if norm >= 1e-12:
+                ux, uy, uz = ux / norm, uy / norm, uz / norm
+                high = _support(points, lo, hi, rot_i, pos_i, ux, uy, uz)[1]
+                low = _support(points, point_start[j], point_stop[j], rot_j, pos_j, ux, uy, uz)[0]
+                bound = low - high
+        else:
+            for p in range(start[k], stop[k]):
+                value = _primitive_support_bound(
+                    points, lo, hi, rot_i, pos_i, ends, codes[p], rows[p]
+                )
+                bound = max(bound, value)
+        out[m] = bound
+
+
 def primitive_table(
     primitives: tuple[tuple[int, tuple[float, ...]], ...],
 ) -> tuple[np.ndarray, FloatArray]:
@@ -252,6 +411,18 @@ def primitive_table(
     for m, (_, numbers) in enumerate(primitives):
         rows[m, : len(numbers)] = numbers
     return codes, rows
+
+
+def hull_points(points: FloatArray) -> FloatArray:
+    """The vertices of the convex hull of ``points`` ``(m, 3)`` (all of them when qhull
+    cannot build one: flat or too few points): the same support, fewer points to scan."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    try:
+        return np.asarray(points[ConvexHull(points).vertices])
+    except (QhullError, ValueError):
+        return points
 
 
 def kernels() -> dict[str, Any] | None:
@@ -270,10 +441,12 @@ def kernels() -> dict[str, Any] | None:
         jit = numba.njit(cache=True)
         module = globals()
         # The helpers first: a kernel calls whatever these module names hold when it compiles.
-        for name in ("_clip01", "_point_segment", "_segment_distance", "_box_bound"):
+        names = ("_clip01", "_point_segment", "_segment_closest", "_segment_distance")
+        for name in (*names, "_box_bound", "_support", "_primitive_support_bound"):
             module[name] = jit(module[name])
         module["_primitive_bound"] = jit(module["_primitive_bound"])
         _COMPILED["capsules"] = jit(capsule_bounds_kernel)
+        _COMPILED["points"] = jit(point_bounds_kernel)
     return _COMPILED
 
 
@@ -366,3 +539,46 @@ class CapsuleBounds:
             gap = segment_segment_distance(a[:, i], b[:, i], a[:, j], b[:, j])
             bound[:, self._self_pairs] = gap - self._radii[i] - self._radii[j]
         return bound
+
+    def hold_points(self, points: tuple[FloatArray, ...]) -> None:
+        """Give each element points ``(m_e, 3)`` in its chain frame whose hull holds it (its
+        hull's vertices), for :meth:`tighter`."""
+        counts = np.array([len(p) for p in points], dtype=np.int64)
+        self._point_stop = np.cumsum(counts)
+        self._point_start = self._point_stop - counts
+        self._points = np.ascontiguousarray(np.concatenate(points).reshape(-1, 3), dtype=float)
+
+    def tighter(
+        self, rot: FloatArray, pos: FloatArray, configurations: np.ndarray, pairs: np.ndarray
+    ) -> FloatArray:
+        r"""Second bounds ``(m,)`` [m] of the pairs ``pairs`` at configurations
+        ``configurations`` (indices into the frames ``rot``, ``pos``), from the points that
+        hold the elements (:meth:`hold_points`): for any unit u the sets A, B are at least
+        :math:`\min_B u \cdot x - \max_A u \cdot x` apart, and u is taken along the line
+        joining the elements' capsule axes (a box's axes, a half-space's normal), where the
+        capsules are loosest. Bounds where positive (caps are); without numba, or without
+        points, ``-inf`` (no pair is dropped)."""
+        compiled = kernels()
+        out = np.full(len(pairs), -np.inf)
+        if compiled is None or not hasattr(self, "_points") or not len(pairs):
+            return out
+        compiled["points"](
+            np.ascontiguousarray(rot, dtype=float),
+            np.ascontiguousarray(pos, dtype=float),
+            self._frames,
+            self._local_a,
+            self._local_b,
+            self._first,
+            self._other,
+            self._start,
+            self._stop,
+            self._codes,
+            self._rows,
+            self._point_start,
+            self._point_stop,
+            self._points,
+            np.ascontiguousarray(configurations, dtype=np.int64),
+            np.ascontiguousarray(pairs, dtype=np.int64),
+            out,
+        )
+        return out

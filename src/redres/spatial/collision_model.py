@@ -40,7 +40,7 @@ import numpy as np
 
 from redres.core.robot import FloatArray
 from redres.errors import MissingExtraError
-from redres.spatial.broad_phase import CapsuleBounds
+from redres.spatial.broad_phase import CapsuleBounds, hull_points
 from redres.spatial.chain import SerialChain
 from redres.spatial.collision_pairs import PairSet
 from redres.spatial.meshes import bvh_model, convex_hull, import_coal, tighten
@@ -129,7 +129,7 @@ class CollisionModel:
         self._q_index, self._q_cos = self._joint_slots(model, chain)
         self._q0 = pin.neutral(model)
         geom = pin.GeometryModel()
-        ends_a, ends_b, radii = [], [], []
+        ends_a, ends_b, radii, hulls = [], [], [], []
         for element in pair_set.elements:
             frame_id = model.getFrameId(element.link, pin.BODY)
             frame = model.frames[frame_id]
@@ -140,11 +140,15 @@ class CollisionModel:
             )
             # Bounding capsule in the chain frame the element rides on: the joint's frame, or
             # for elements on the root (joint 0) the base frame, which may sit off the root.
-            a, b, radius = bounding_capsule(element.local_points())
+            points = element.local_points()
+            a, b, radius = bounding_capsule(points)
             a, b = frame.placement.act(a), frame.placement.act(b)
+            to_chain = np.asarray(frame.placement.homogeneous)
             if frame.parentJoint == 0:
                 a = self._base_world[:3, :3] @ a + self._base_world[:3, 3]
                 b = self._base_world[:3, :3] @ b + self._base_world[:3, 3]
+                to_chain = self._base_world @ to_chain
+            hulls.append(hull_points(points) @ to_chain[:3, :3].T + to_chain[:3, 3])
             ends_a.append(a)
             ends_b.append(b)
             radii.append(radius)
@@ -184,6 +188,7 @@ class CollisionModel:
         self._bounds = CapsuleBounds(
             self._frames, self._local_a, self._local_b, self._radii, pair_set.pairs, obstacles
         )
+        self._bounds.hold_points(tuple(hulls))
         self._exact_meshes = exact_meshes
 
     @staticmethod
@@ -263,6 +268,9 @@ class CollisionModel:
         # configuration at a time; the values are the same either way (both are lower bounds).
         rot, pos = self.chain.frames(flat)
         rows, pairs = np.nonzero(self.lower_bounds(rot, pos) < self.caps)
+        if rows.size:  # the elements' own points, for the pairs their capsules leave open
+            closer = self._bounds.tighter(rot, pos, rows, pairs) < self.caps[pairs]
+            rows, pairs = rows[closer], pairs[closer]
         if rows.size:
             # Plain loops over Python ints: per configuration one placement, then coal.
             pin, model, data, geom, gdata = (
