@@ -310,7 +310,9 @@ class CollisionModel:
         if self._margin_test:
             return np.flatnonzero(self.candidates_by_margin_test(q)), True
         rot, pos = self.chain.frames(q)
-        return np.flatnonzero(self.lower_bounds(rot[None], pos[None])[0] < self.caps), False
+        pairs = np.flatnonzero(self.lower_bounds(rot[None], pos[None])[0] < self.caps)
+        tight = self._bounds.tighter(rot[None], pos[None], np.zeros_like(pairs), pairs)
+        return pairs[tight < self.caps[pairs]], False
 
     def clearance_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Clearances ``(P,)`` [m] and their Jacobian ``(P, n)`` [m/rad] at one configuration
