@@ -22,7 +22,11 @@ exact triangles (``mesh_as = "mesh"``), with the broad phase as shipped and with
 (``broad_phase_margin = 100`` m: every pair exact). Also pinocchio's ``computeDistances`` on
 all pairs (C++ loop, no Python per pair) as the floor of what the geometry costs.
 
-    python benchmarks/bench_collision.py [--repeats 2000] [--batch 1000]
+    python benchmarks/bench_collision.py [--repeats 2000] [--batch 1000] [--self-motion]
+
+``--self-motion`` instead times ``self_motion`` on a Panda with its own collision meshes
+(example-robot-data's ``panda.urdf`` and SRDF, hulls and exact meshes, self-collision; the
+``panda-circle`` path cut to 45 poses): CPU time a pose, and the part of it in EAIK's C++.
 
 Targets: capsule-box and hull-box with witness points <= 5 us a pair; one configuration
 (hulls) <= 20 us median, a batch of 1,000 <= 15 ms. The machine this runs on is shared: the
@@ -40,6 +44,7 @@ import argparse  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 from importlib import resources  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -178,8 +183,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2000)
     parser.add_argument("--batch", type=int, default=1000)
+    parser.add_argument("--self-motion", action="store_true", help="self_motion on a Panda")
     args = parser.parse_args()
     print(machine())
+    if args.self_motion:
+        panda_self_motion()
+        return
     capsule_path(args.repeats)
     hull_box(args.repeats)
     rng = np.random.default_rng(0)
@@ -222,6 +231,70 @@ def _rows(mesh_as: str, sets: tuple[np.ndarray, np.ndarray], repeats: int, size:
         )
     floor = median_us(collision.all_distances, qs[:count])
     print(f"{mesh_as:11s} pinocchio computeDistances, all pairs, no read-back: {floor:7.1f} us")
+
+
+def panda_text(mesh_as: str) -> str | None:
+    """``panda-circle`` on example-robot-data's Panda with its collision meshes, 45 poses."""
+    from importlib import metadata
+
+    try:
+        files = metadata.files("example-robot-data") or []
+    except metadata.PackageNotFoundError:
+        return None
+    urdf = next((f for f in files if str(f).endswith("panda_description/urdf/panda.urdf")), None)
+    if urdf is None:
+        return None
+    description = Path(str(urdf.locate())).parents[1]
+    text = (resources.files("redres") / "scenarios" / "panda-circle.toml").read_text()
+    robot = (
+        f'file = "{description / "urdf" / "panda.urdf"}"\n'
+        f'package_dirs = ["{description.parents[2]}"]\n'
+        f'srdf = "{description / "srdf" / "panda.srdf"}"'
+    )
+    clearance = (
+        'geometry = "collision"\nmin_distance = 0.05\nself_collision = true\n'
+        f'self_min_distance = 0.01\nmesh_as = "{mesh_as}"'
+    )
+    start = text.index("min_distance = 0.05")
+    end = text.index("\n", text.index("link_radii"))
+    text = text[:start] + clearance + text[end:]
+    text = text.replace('package = "redres:scenarios/robots/panda.urdf"', robot)
+    return text.replace("steps = 72", "steps = 45")
+
+
+def panda_self_motion() -> None:
+    """CPU time a pose of ``self_motion`` on the Panda with meshes, and EAIK's share."""
+    import eaik.IK_Robot
+
+    spent = [0.0]
+    for kind in vars(eaik.IK_Robot).values():
+        if isinstance(kind, type) and hasattr(kind, "IK_batched"):
+            solve = kind.IK_batched
+
+            def timed(self, poses, workers=4, solve=solve):  # type: ignore[no-untyped-def]
+                start = time.process_time()
+                found = solve(self, poses, workers)
+                spent[0] += time.process_time() - start
+                return found
+
+            kind.IK_batched = timed
+    for mesh_as in ("convex_hull", "mesh"):
+        text = panda_text(mesh_as)
+        if text is None:
+            print("self_motion on a Panda with meshes: example-robot-data is not installed")
+            return
+        p = build_spatial_problem(parse_scenario(text, source="<bench panda meshes>"))
+        assert p.collision is not None
+        p.clearances(np.tile(np.asarray(p.initial_joints), (20, 1)))  # compile or load kernels
+        spent[0] = 0.0
+        start = time.process_time()
+        result = resolve(p, method="self_motion")
+        cpu = (time.process_time() - start) / p.n_poses * 1e3
+        print(
+            f"self_motion, Panda with meshes ({mesh_as}, {p.collision.n_pairs} pairs, "
+            f"{p.n_poses} poses): {cpu:.1f} ms a pose CPU, of which EAIK's C++ "
+            f"{spent[0] / p.n_poses * 1e3:.1f} ms; {result.message}"
+        )
 
 
 if __name__ == "__main__":
