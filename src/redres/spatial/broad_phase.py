@@ -543,6 +543,8 @@ class CapsuleBounds:
     def hold_points(self, points: tuple[FloatArray, ...]) -> None:
         """Give each element points ``(m_e, 3)`` in its chain frame whose hull holds it (its
         hull's vertices), for :meth:`tighter`."""
+        if not points:
+            return
         counts = np.array([len(p) for p in points], dtype=np.int64)
         self._point_stop = np.cumsum(counts)
         self._point_start = self._point_stop - counts
