@@ -190,3 +190,31 @@ def test_the_elements_points_tighten_the_bounds_and_hold() -> None:
     assert apart.sum() > 20
     assert np.all(tight[apart] <= exact[apart] + 1e-9)
     assert np.count_nonzero(tight < model.caps[pairs]) < 0.9 * rows.size
+
+
+def test_a_shape_without_primitives_keeps_its_numpy_bound() -> None:
+    """An obstacle that gives no bounding primitives (a shape from elsewhere): its pairs take
+    the shape's own ``broad_phase_distance``, the others the compiled loop."""
+    from redres.spatial.broad_phase import CapsuleBounds
+    from redres.spatial.collision_pairs import CollisionPair
+
+    class Bare:  # a ball that only offers the NumPy bound
+        kind = "bare"
+        name = "bare"
+        ball = SphereObstacle((0.1, 0.0, 0.2), 0.1)
+
+        def broad_phase_distance(self, a, b, radius):  # type: ignore[no-untyped-def]
+            return self.ball.broad_phase_distance(a, b, radius)
+
+    rng = np.random.default_rng(16)
+    shapes = (Bare(), BoxObstacle((0.0, 0.1, -0.1), (0.3, 0.1, 0.2), _quaternion(rng)))
+    pairs = tuple(CollisionPair(e, o, True, 0.02, f"{e}-{o}") for e in range(3) for o in (0, 1))
+    pairs += (CollisionPair(0, 2, False, 0.01, "0-2"),)
+    a, b, r = _capsules(rng, 3)
+    bounds = CapsuleBounds(np.zeros(3, dtype=np.int64), a, b, r, pairs, shapes)  # type: ignore[arg-type]
+    rot = np.tile(np.eye(3), (5, 1, 1, 1))
+    pos = rng.normal(0.0, 0.1, (5, 1, 3))
+    compiled = bounds(rot, pos)
+    numpy_bounds = bounds.numpy_bounds(rot, pos, np.arange(2))
+    assert np.all(np.isfinite(compiled))
+    np.testing.assert_allclose(compiled, numpy_bounds, atol=1e-12)

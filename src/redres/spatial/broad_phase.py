@@ -133,7 +133,9 @@ class CapsuleBounds:
         primitives: list[tuple[int, tuple[float, ...]]] = []
         ranges = []
         for obstacle in obstacles:
-            own = tuple(obstacle.bounding_primitives())
+            # A shape of another package may have none: its pairs take its NumPy bound.
+            give = getattr(obstacle, "bounding_primitives", None)
+            own = tuple(give()) if give is not None else ()
             ranges.append((len(primitives), len(primitives) + len(own)))
             primitives.extend(own)
         self._codes, self._rows = primitive_table(tuple(primitives))
