@@ -2,8 +2,9 @@
 
 Plain Python (no pytest): prints the machine, then
 
-* the capsule path: capsule against box, cylinder, capsule, sphere and half-space with the
-  witness point and gradient (``capsule_contact``), per pair, as a solver asks for them (the
+* the capsule path: capsule against box, cylinder, capsule, sphere, half-space and mesh (the
+  fixture of ``benchmarks/data/ur5-torch-fixture.toml``, coal on its hull) with the witness
+  point and gradient (``capsule_contact``), per pair, as a solver asks for them (the
   6 capsules of one configuration of ``benchmarks/data/ur5-torch-cell.toml``) and for 100,000
   capsules at once; the compiled kernels and the NumPy path;
 * hull against box through coal: one signed distance with witness points of a link hull and
@@ -21,7 +22,11 @@ exact triangles (``mesh_as = "mesh"``), with the broad phase as shipped and with
 (``broad_phase_margin = 100`` m: every pair exact). Also pinocchio's ``computeDistances`` on
 all pairs (C++ loop, no Python per pair) as the floor of what the geometry costs.
 
-    python benchmarks/bench_collision.py [--repeats 2000] [--batch 1000]
+    python benchmarks/bench_collision.py [--repeats 2000] [--batch 1000] [--self-motion]
+
+``--self-motion`` instead times ``self_motion`` on a Panda with its own collision meshes
+(example-robot-data's ``panda.urdf`` and SRDF, hulls and exact meshes, self-collision; the
+``panda-circle`` path cut to 45 poses): CPU time a pose, and the part of it in EAIK's C++.
 
 Targets: capsule-box and hull-box with witness points <= 5 us a pair; one configuration
 (hulls) <= 20 us median, a batch of 1,000 <= 15 ms. The machine this runs on is shared: the
@@ -39,6 +44,7 @@ import argparse  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 from importlib import resources  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -48,6 +54,7 @@ from redres.spatial.problem import SpatialProblem, build_spatial_problem  # noqa
 from redres.spatial.shapes import (  # noqa: E402
     CapsuleObstacle,
     CylinderObstacle,
+    MeshObstacle,
     SphereObstacle,
     contact,
 )
@@ -96,9 +103,11 @@ def capsule_path(repeats: int) -> None:
     here = os.path.dirname(os.path.abspath(__file__))
     scenario = load_scenario(os.path.join(here, "data", "ur5-torch-cell.toml"))
     cell = build_spatial_problem(scenario)
+    fixture = load_scenario(os.path.join(here, "data", "ur5-torch-fixture.toml")).obstacles
     shapes = list(cell.obstacles) + [
         CylinderObstacle((0.3, 0.2, 0.3), 0.05, 0.4, (0.96, 0.2, 0.0, 0.2), "post"),
         CapsuleObstacle((0.3, -0.2, 0.1), (0.3, 0.2, 0.5), 0.04, "bar"),
+        next(shape for shape in fixture if shape.kind == "mesh"),  # coal on its hull
     ]
     rng = np.random.default_rng(1)
     qs = cell.initial_joints + rng.uniform(-0.3, 0.3, (repeats, cell.n_joints))
@@ -112,20 +121,21 @@ def capsule_path(repeats: int) -> None:
         contact.USE_COMPILED = compiled
         label = "compiled" if compiled and contact.kernels() is not None else "numpy"
         for shape in shapes:
-            if isinstance(shape, SphereObstacle) and not compiled:
-                continue  # closed form in NumPy either way
+            if isinstance(shape, SphereObstacle | MeshObstacle) and not compiled:
+                continue  # closed form in NumPy, or coal, either way
             shape.capsule_contact(*segments[0], radii)  # compile or load the kernel
 
             def one(ab, shape=shape):
                 return shape.capsule_contact(ab[0], ab[1], radii)
 
             per_pose = median_us(one, segments) / k
+            many = big_r.size if shape.kind != "mesh" else 10_000  # coal: one call a capsule
             start = time.perf_counter()
-            shape.capsule_contact(big_a, big_b, big_r)
-            batch = (time.perf_counter() - start) / big_r.size * 1e6
+            shape.capsule_contact(big_a[:many], big_b[:many], big_r[:many])
+            batch = (time.perf_counter() - start) / many * 1e6
             print(
                 f"capsule-{shape.kind:9s} {label:8s} with witness: {per_pose:6.2f} us a pair "
-                f"({k} capsules a call), {batch:6.3f} us a pair in a batch of 100,000"
+                f"({k} capsules a call), {batch:6.3f} us a pair in a batch of {many:,}"
             )
     contact.USE_COMPILED = True
 
@@ -173,8 +183,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2000)
     parser.add_argument("--batch", type=int, default=1000)
+    parser.add_argument("--self-motion", action="store_true", help="self_motion on a Panda")
     args = parser.parse_args()
     print(machine())
+    if args.self_motion:
+        panda_self_motion()
+        return
     capsule_path(args.repeats)
     hull_box(args.repeats)
     rng = np.random.default_rng(0)
@@ -217,6 +231,70 @@ def _rows(mesh_as: str, sets: tuple[np.ndarray, np.ndarray], repeats: int, size:
         )
     floor = median_us(collision.all_distances, qs[:count])
     print(f"{mesh_as:11s} pinocchio computeDistances, all pairs, no read-back: {floor:7.1f} us")
+
+
+def panda_text(mesh_as: str) -> str | None:
+    """``panda-circle`` on example-robot-data's Panda with its collision meshes, 45 poses."""
+    from importlib import metadata
+
+    try:
+        files = metadata.files("example-robot-data") or []
+    except metadata.PackageNotFoundError:
+        return None
+    urdf = next((f for f in files if str(f).endswith("panda_description/urdf/panda.urdf")), None)
+    if urdf is None:
+        return None
+    description = Path(str(urdf.locate())).parents[1]
+    text = (resources.files("redres") / "scenarios" / "panda-circle.toml").read_text()
+    robot = (
+        f'file = "{description / "urdf" / "panda.urdf"}"\n'
+        f'package_dirs = ["{description.parents[2]}"]\n'
+        f'srdf = "{description / "srdf" / "panda.srdf"}"'
+    )
+    clearance = (
+        'geometry = "collision"\nmin_distance = 0.05\nself_collision = true\n'
+        f'self_min_distance = 0.01\nmesh_as = "{mesh_as}"'
+    )
+    start = text.index("min_distance = 0.05")
+    end = text.index("\n", text.index("link_radii"))
+    text = text[:start] + clearance + text[end:]
+    text = text.replace('package = "redres:scenarios/robots/panda.urdf"', robot)
+    return text.replace("steps = 72", "steps = 45")
+
+
+def panda_self_motion() -> None:
+    """CPU time a pose of ``self_motion`` on the Panda with meshes, and EAIK's share."""
+    import eaik.IK_Robot
+
+    spent = [0.0]
+    for kind in vars(eaik.IK_Robot).values():
+        if isinstance(kind, type) and hasattr(kind, "IK_batched"):
+            solve = kind.IK_batched
+
+            def timed(self, poses, workers=4, solve=solve):  # type: ignore[no-untyped-def]
+                start = time.process_time()
+                found = solve(self, poses, workers)
+                spent[0] += time.process_time() - start
+                return found
+
+            kind.IK_batched = timed
+    for mesh_as in ("convex_hull", "mesh"):
+        text = panda_text(mesh_as)
+        if text is None:
+            print("self_motion on a Panda with meshes: example-robot-data is not installed")
+            return
+        p = build_spatial_problem(parse_scenario(text, source="<bench panda meshes>"))
+        assert p.collision is not None
+        p.clearances(np.tile(np.asarray(p.initial_joints), (20, 1)))  # compile or load kernels
+        spent[0] = 0.0
+        start = time.process_time()
+        result = resolve(p, method="self_motion")
+        cpu = (time.process_time() - start) / p.n_poses * 1e3
+        print(
+            f"self_motion, Panda with meshes ({mesh_as}, {p.collision.n_pairs} pairs, "
+            f"{p.n_poses} poses): {cpu:.1f} ms a pose CPU, of which EAIK's C++ "
+            f"{spent[0] / p.n_poses * 1e3:.1f} ms; {result.message}"
+        )
 
 
 if __name__ == "__main__":
