@@ -29,11 +29,11 @@ the first call (or loads numba's cache), so importing this module never imports 
 
 from __future__ import annotations
 
-import os
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from redres.core import compiled
 from redres.core.robot import FloatArray
 from redres.spatial import broad_phase_kernels
 from redres.spatial.broad_phase_kernels import BOX, CAPSULE, HALFSPACE, ROW
@@ -80,13 +80,9 @@ def kernels() -> dict[str, Any] | None:
     if not USE_COMPILED:
         return None
     if not _COMPILED:
-        if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+        if not compiled.COMPILED:
             return None
-        try:
-            import numba
-        except ImportError:
-            return None
-        jit = numba.njit(cache=True)
+        jit = compiled.compile_now
         module = vars(broad_phase_kernels)
         # The helpers first: a kernel calls whatever these module names hold when it compiles.
         names = ("_clip01", "_point_segment", "_segment_closest", "_segment_distance")

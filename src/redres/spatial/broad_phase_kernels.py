@@ -1,5 +1,5 @@
 r"""The scalar loops of :mod:`redres.spatial.broad_phase`, compiled by numba there (its
-``kernels()``) on the first call: capsule ends from chain frames, segment distances, the
+``kernels()``, by :func:`redres.core.compiled.compile_now`) on the first call: capsule ends from chain frames, segment distances, the
 bounds of capsules against primitives, and the support of point sets along an axis. Plain
 Python functions here, so importing this module never imports numba."""
 
