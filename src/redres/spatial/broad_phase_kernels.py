@@ -1,7 +1,7 @@
-r"""The scalar loops of :mod:`redres.spatial.broad_phase`, compiled by numba there (its
-``kernels()``, by :func:`redres.core.compiled.compile_now`) on the first call: capsule ends from chain frames, segment distances, the
-bounds of capsules against primitives, and the support of point sets along an axis. Plain
-Python functions here, so importing this module never imports numba."""
+r"""The scalar loops of :mod:`redres.spatial.broad_phase`, compiled there on the first call
+(its ``kernels()``, by :func:`redres.core.compiled.compile_now`): capsule ends from chain
+frames, segment distances, the bounds of capsules against primitives, and the support of point
+sets along an axis. Plain Python functions here, so importing this module never imports numba."""
 
 from __future__ import annotations
 
