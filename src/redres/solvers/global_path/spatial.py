@@ -46,6 +46,7 @@ from redres.core.result import Result, Status, StepRecord, all_met_message
 from redres.core.robot import FloatArray
 from redres.methods.registry import RunSettings
 from redres.methods.sequential import StepOutcome, describe_step
+from redres.solvers.global_path.bridge import bridge_path, feasible_nodes
 from redres.solvers.global_path.graph import StepCost, layered_path
 from redres.solvers.global_path.layers import sample_layers
 from redres.solvers.self_motion.grid import band_table
@@ -104,12 +105,27 @@ def solve_global_path(
         path = layered_path(
             q0, states, masks, cost, band_table(shape, periodic, full, k), retry_dense=False
         )
-    search_s = time.perf_counter() - t0
     reached = len(path.states)
     coords = np.array([grid[s // k] for s in path.states])
     configs = np.array([states[i][s] for i, s in enumerate(path.states)]).reshape(
         -1, problem.n_joints
     )
+    bridge: dict[str, object] | None = None
+    if path.unreachable_pose is not None:  # finer samples where no grid node is reached
+        found = bridge_path(
+            problem,
+            motion,
+            feasible_nodes(states, masks, grid, k),
+            np.array(spacing),
+            cost,
+            q0,
+            anchor,
+            q0,
+        )
+        bridge = found.found.summary()
+        if found.reached > reached:
+            reached, coords, configs = found.reached, found.coords, found.configs
+    search_s = time.perf_counter() - t0
     trajectory = continuous_path(q0, configs, motion.wrapping)[1:]
     grid_total = _total(problem, q0, trajectory)
     info: dict[str, Any] = {
@@ -125,6 +141,8 @@ def solve_global_path(
         },
         "grid_total": grid_total,
     }
+    if bridge is not None:
+        info["bridge"] = bridge
     t0 = time.perf_counter()
     tube_levels, phase = 0, "the tubes"
     graph_reached = reached  # the seeds below may complete a path the grid did not
@@ -184,7 +202,12 @@ def solve_global_path(
     }
     # IK solves: the sampled layers (perhaps in other processes) and the tubes (here).
     evaluations = grid.shape[0] * problem.n_poses + motion.ik_calls - calls_after_sampling
-    return _result(problem, options, q0, trajectory, reached, info, start_time, evaluations)
+    result = _result(problem, options, q0, trajectory, reached, info, start_time, evaluations)
+    if bridge is not None and bridge["unreachable_pose"] == result.failed_pose:
+        # The pose the grid stops at is the one the bridges could not pass: say what was tried.
+        message = f"{result.message}; finer samples there: {bridge['tried']}"
+        return dataclasses.replace(result, message=message)
+    return result
 
 
 def _padded(layer: np.ndarray, branches: int) -> np.ndarray:
