@@ -18,10 +18,11 @@ Here the search runs as a forward reachability sweep over the feasible nodes,
 ``i - w + 1 .. i`` of a window are sampled again at spacing h/f over the coordinates of the
 reachable nodes of poses ``i - w .. i - 1`` widened by ``MARGIN`` spacings, every branch,
 feasible nodes only; the window's sets are swept again. Windows and factors grow along
-:data:`SCHEDULE` until :math:`R_i` is reached or the schedule ends; then pose i is
-reported unreachable with what was tried (a pose beyond the arm's reach ball at once: no
-coordinate value reaches it). Nodes are only ever added, so every path of the grid is still
-a path; the least-cost path over all nodes is :func:`~.graph.layered_path`'s.
+:data:`SCHEDULE` (within :data:`MAX_POINTS` and :data:`BUDGET`) until :math:`R_i` is
+reached or the schedule ends; then pose i is reported unreachable with what was tried (a
+pose beyond the arm's reach ball at once: no coordinate value reaches it). Nodes are only
+ever added, so every path of the grid is still a path; the least-cost path over all nodes
+is :func:`~.graph.layered_path`'s.
 
 Every coordinate value is a fixed function of the grid, the window and the factor, swept
 in pose order: the same input gives the same nodes and the same bytes.
@@ -46,6 +47,9 @@ MARGIN = 2.0
 MAX_POINTS = 2048
 """Most coordinate samples of one pose in one attempt (a finer attempt over a wider range is
 skipped)."""
+BUDGET = 1.0
+"""Most samples spent at one pose no node reaches, in grid samplings of the whole path (G·N):
+a bridge never costs more than this many times the grid (the numeric IK's samples are slow)."""
 
 
 @dataclass
@@ -150,19 +154,26 @@ def bridge_path(
             i += 1
             continue
         shortfall = problem.reach_shortfall(problem.targets[i])
-        if shortfall > 0.0:  # no coordinate value reaches it: nothing to sample
-            tried = f"none: the pose lies {shortfall:.4g} m beyond the arm's reach"
+        if shortfall > 0.0 or spacing.size == 0:  # nothing finer to sample
+            tried = (
+                f"none: the pose lies {shortfall:.4g} m beyond the arm's reach"
+                if shortfall > 0.0
+                else "none: no redundant coordinate"
+            )
             found = Found(tuple(bridges), widest, added, i + 1, tried)
             return _shortest(nodes, reach, i, cost, q0, found)
-        tried = f"none within {MAX_POINTS} samples a pose"
+        tried = f"none within {MAX_POINTS} samples a pose and the budget"
         attempted = (0, 0)  # widest window, largest divisor tried
+        spent, budget = 0, BUDGET * len(nodes.grid) * n_poses
         for window, factor in SCHEDULE:
             first = max(0, i - window + 1)
             h = spacing / factor
             lo, hi = _range(nodes, reach, first, i, anchor, spacing)
             counts = np.floor((hi - lo) / h + 1e-9).astype(int) + 1
-            if int(np.prod(counts)) > MAX_POINTS:
+            points = int(np.prod(counts))
+            if points > MAX_POINTS or spent + points * (i + 1 - first) > budget:
                 continue
+            spent += points * (i + 1 - first)
             attempted = (max(attempted[0], window), max(attempted[1], factor))
             finest = _degrees(spacing / attempted[1])
             tried = f"windows up to {attempted[0]} poses, spacings down to {finest} deg"
@@ -254,6 +265,7 @@ def _shortest(
     layers = [nodes.q[i][reach[i]] for i in range(count)]
     coords = [nodes.s[i][reach[i]] for i in range(count)]
     path = layered_path(q0, layers, [np.ones(len(x), bool) for x in layers], cost)
-    configs = np.array([layers[i][a] for i, a in enumerate(path.states)]).reshape(-1, n)
-    chosen = np.array([coords[i][a] for i, a in enumerate(path.states)]).reshape(-1, r)
-    return Bridged(configs, chosen, len(path.states), found)
+    m = len(path.states)  # r may be 0 (a six-joint arm): rows counted, not inferred
+    configs = np.array([layers[i][a] for i, a in enumerate(path.states)]).reshape(m, n)
+    chosen = np.array([coords[i][a] for i, a in enumerate(path.states)]).reshape(m, r)
+    return Bridged(configs, chosen, m, found)
