@@ -32,12 +32,13 @@ LIMIT_DEG = 6.99
 OPTIONS = {"sequential_seed": False}  # the grid's own path, not a per-pose method's
 
 
-def _problem(tmp_path: Path) -> tuple[SpatialScenario, redres.Problem]:
+def _problem(tmp_path: Path, far: bool = False) -> tuple[SpatialScenario, redres.Problem]:
     try:
         package_file(FETCH)
     except PackageDataError:
         pytest.skip("jrl's Fetch URDF is not installed")
-    poses = ",\n".join(f"  [1.0, {0.25 - 0.005 * k:.3f}, 0.25, 1, 0, 0, 0]" for k in range(16))
+    rows = [f"  [1.0, {0.25 - 0.005 * k:.3f}, 0.25, 1, 0, 0, 0]" for k in range(16)]
+    poses = ",\n".join(rows + (["  [1.0, 0.0, 5.0, 1, 0, 0, 0]"] if far else []))
     text = f"""name = "fetch-bridge"
 [robot]
 kind = "urdf"
@@ -87,3 +88,14 @@ def test_the_grid_alone_stops_where_the_bridge_passes(
     assert "no sampled branch reaches it from pose 8" in grid_only.message
     assert grid_only.info["bridge"]["unreachable_pose"] == 9
     assert "finer samples there: none" in grid_only.message
+
+
+def test_a_pose_beyond_reach_is_refused_without_finer_samples(tmp_path: Path) -> None:
+    _, problem = _problem(tmp_path, far=True)  # pose 17 lies 5 m up
+    result = redres.resolve(problem, "dynamic_programming", OPTIONS)
+    assert not result.success and result.failed_pose == 17
+    assert "no sampled branch reaches it from pose 16" in result.message
+    assert "beyond the arm's reach" in result.message
+    assert result.info["bridge"]["unreachable_pose"] == 17
+    assert 9 in result.info["bridge"]["bridged_poses"]  # the bridges before it still hold
+    assert result.trajectory.shape[0] == 17  # the start and poses 1-16
