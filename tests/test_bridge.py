@@ -71,6 +71,7 @@ def test_the_grid_alone_stops_where_the_bridge_passes(
     scenario, problem = _problem(tmp_path)
     bridged = redres.resolve(problem, "dynamic_programming", OPTIONS)
     assert bridged.success, bridged.message
+    assert bridged.message == "all 16 poses met"
     assert 9 in bridged.info["bridge"]["bridged_poses"]
     assert bridged.info["bridge"]["nodes_added"] > 0
     check = verify_spatial_trajectory(scenario, bridged.trajectory)

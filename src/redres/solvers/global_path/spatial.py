@@ -46,7 +46,7 @@ from redres.core.result import Result, Status, StepRecord, all_met_message
 from redres.core.robot import FloatArray
 from redres.methods.registry import RunSettings
 from redres.methods.sequential import StepOutcome, describe_step
-from redres.solvers.global_path.bridge import bridge_path, feasible_nodes
+from redres.solvers.global_path.bridge import Found, bridge_path, feasible_nodes
 from redres.solvers.global_path.graph import StepCost, layered_path
 from redres.solvers.global_path.layers import sample_layers
 from redres.solvers.self_motion.grid import band_table
@@ -110,7 +110,7 @@ def solve_global_path(
     configs = np.array([states[i][s] for i, s in enumerate(path.states)]).reshape(
         -1, problem.n_joints
     )
-    bridge: dict[str, object] | None = None
+    bridge: Found | None = None
     if path.unreachable_pose is not None:  # finer samples where no grid node is reached
         found = bridge_path(
             problem,
@@ -122,7 +122,7 @@ def solve_global_path(
             anchor,
             q0,
         )
-        bridge = found.found.summary()
+        bridge = found.found
         if found.reached > reached:
             reached, coords, configs = found.reached, found.coords, found.configs
     search_s = time.perf_counter() - t0
@@ -142,7 +142,7 @@ def solve_global_path(
         "grid_total": grid_total,
     }
     if bridge is not None:
-        info["bridge"] = bridge
+        info["bridge"] = bridge.summary()
     t0 = time.perf_counter()
     tube_levels, phase = 0, "the tubes"
     graph_reached = reached  # the seeds below may complete a path the grid did not
@@ -203,9 +203,10 @@ def solve_global_path(
     # IK solves: the sampled layers (perhaps in other processes) and the tubes (here).
     evaluations = grid.shape[0] * problem.n_poses + motion.ik_calls - calls_after_sampling
     result = _result(problem, options, q0, trajectory, reached, info, start_time, evaluations)
-    if bridge is not None and bridge["unreachable_pose"] == result.failed_pose:
+    stopped = bridge.unreachable_pose if bridge is not None else None
+    if bridge is not None and stopped is not None and stopped == result.failed_pose:
         # The pose the grid stops at is the one the bridges could not pass: say what was tried.
-        message = f"{result.message}; finer samples there: {bridge['tried']}"
+        message = f"{result.message}; finer samples there: {bridge.tried}"
         return dataclasses.replace(result, message=message)
     return result
 
