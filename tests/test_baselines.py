@@ -301,12 +301,15 @@ def test_slsqp_says_each_reason_once() -> None:
     assert failure_message(["A"]) == "SLSQP: A"
     assert failure_message(["A", "A"]) == "SLSQP: A, also after a restart"
     assert failure_message(["A", "B"]) == "SLSQP: A; after a restart: B"
-    # A target 0.29 m away with a per-step box of 0.01 rad: both runs fail the same way.
+    assert failure_message(["A", "A", "A"]) == "SLSQP: A, also after 2 restarts"
+    assert failure_message(["A", "B", "A", "B"]) == "SLSQP: A; after restarts: B"
+    # A target 0.29 m away with a per-step box of 0.01 rad: every run fails the same way (a
+    # planar arm: the Gauss-Newton point and the tracked start, no analytic branches).
     problem = dataclasses.replace(linear_problem(np.eye(4)[:3], 1), step_bounds=np.full(4, 0.01))
     outcome = SlsqpStepSolver().solve_step(problem.step(1, problem.initial_joints))
     assert outcome.message.startswith("SLSQP: ")
-    assert outcome.message.endswith(", also after a restart"), outcome.message
-    reason = outcome.message.removeprefix("SLSQP: ").removesuffix(", also after a restart")
+    assert outcome.message.endswith(", also after 2 restarts"), outcome.message
+    reason = outcome.message.removeprefix("SLSQP: ").removesuffix(", also after 2 restarts")
     assert reason and ";" not in reason
     result = resolve(problem, "slsqp")
-    assert result.message.endswith(f"deg (SLSQP: {reason}, also after a restart)")
+    assert result.message.endswith(f"deg (SLSQP: {reason}, also after 2 restarts)")

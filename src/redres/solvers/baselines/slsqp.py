@@ -23,14 +23,28 @@ rounding error outside.
 SLSQP is a local method started at :math:`q_{i-1}`: it finds a KKT point, not necessarily the
 global optimum of the step. When that run ends on a point that is not strictly feasible (e.g.
 "positive directional derivative for linesearch" or incompatible linearised constraints), it is
-restarted once from the Gauss-Newton point :math:`q_{i-1} + J^+ e` clipped into the bounds
-(``restart``); an unmet pose reports the first run's point. Evaluations count the distinct
+restarted (``restart``) from, in turn, until one run ends feasible:
+
+1. the Gauss-Newton point :math:`q_{i-1} + J^+ e` clipped into the bounds;
+2. :math:`q_{i-1}` moved along the path by damped Gauss-Newton steps
+   :math:`q \leftarrow q + J^T (J J^T + \lambda^2 I)^{-1} e(q)` (each at most
+   :data:`TRACKING_MAX_STEP` a joint, clipped) until the task error is within the tolerance (at
+   most :data:`TRACKING_STEPS`): the previous pose's configuration carried onto this pose;
+3. for a URDF arm, the analytic IK solutions of the pose nearest :math:`q_{i-1}`
+   (:data:`BRANCH_STARTS` of them, by the step's norm): every branch at
+   :data:`BRANCH_SAMPLES` values of the redundant coordinates around :math:`q_{i-1}`'s own
+   (:mod:`redres.spatial.self_motion_param`), those within the step's bounds that keep d0.
+   Each is a feasible point of the step already: when SLSQP from it ends infeasible, the
+   start itself is the pose's configuration.
+
+An unmet pose reports the first run's point. Evaluations count the distinct
 configurations at which the constraints and their Jacobian were computed (the objective is
 free).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -39,10 +53,21 @@ import numpy as np
 from redres.core.problem import Problem, StepProblem
 from redres.core.result import Result
 from redres.core.robot import FloatArray
-from redres.errors import OptionError
+from redres.errors import OptionError, RedresError
 from redres.methods.registry import Method, RunSettings, register
 from redres.methods.sequential import StepOutcome, solve_sequential
 from redres.solvers.baselines.gradients import first_order, task_error, task_jacobian
+
+TRACKING_STEPS = 20
+"""Most Gauss-Newton steps that carry :math:`q_{i-1}` onto the pose (restart 2)."""
+TRACKING_DAMPING = 1e-3
+"""λ of those steps' damped least squares, :math:`J^T (J J^T + λ^2 I)^{-1} e`."""
+TRACKING_MAX_STEP = 0.3
+"""[rad]: the largest joint change of one of those steps (a longer one is scaled down)."""
+BRANCH_STARTS = 3
+"""Analytic IK solutions nearest :math:`q_{i-1}` tried as starts (restart 3)."""
+BRANCH_SAMPLES = 72
+"""Values of a redundant coordinate per turn at which the IK branches are taken (5°)."""
 
 
 @dataclass(frozen=True)
@@ -53,7 +78,8 @@ class SlsqpOptions:
         constraint_margin: μ, tightening of every nonlinear constraint ([m] or [rad]).
         ftol: SLSQP's precision goal on the objective (scipy ``ftol``).
         max_iterations: SLSQP iterations per pose (scipy ``maxiter``), per run.
-        restart: run again from the Gauss-Newton point when the first run is not feasible.
+        restart: run again from other starts (module docstring) when the first run is not
+            feasible.
     """
 
     constraint_margin: float = 1e-6
@@ -101,17 +127,21 @@ def _bound_pairs(lower: FloatArray, upper: FloatArray) -> list[tuple[float | Non
 
 
 def failure_message(messages: list[str]) -> str:
-    """scipy's reasons of the runs (first, then the restart's), each said once.
+    """scipy's reasons of the runs (first, then the restarts'), each said once.
 
-    ``SLSQP: Positive directional derivative for linesearch, also after a restart`` when the
-    restart fails the same way, ``SLSQP: A; after a restart: B`` when it does not.
+    ``SLSQP: Positive directional derivative for linesearch, also after a restart`` (``after 3
+    restarts``) when every restart fails the same way, ``SLSQP: A; after a restart: B`` (``after
+    restarts: B; C``, each other reason once) when they do not.
     """
     first, *rest = messages
     if not rest:
         return f"SLSQP: {first}"
+    restarts = "a restart" if len(rest) == 1 else f"{len(rest)} restarts"
     if all(m == first for m in rest):
-        return f"SLSQP: {first}, also after a restart"
-    return f"SLSQP: {first}; " + "; ".join(f"after a restart: {m}" for m in rest)
+        return f"SLSQP: {first}, also after {restarts}"
+    others = list(dict.fromkeys(m for m in rest if m != first)) if len(rest) > 1 else rest
+    said = "after a restart" if len(rest) == 1 else "after restarts"
+    return f"SLSQP: {first}; {said}: " + "; ".join(others)
 
 
 @dataclass
@@ -166,13 +196,10 @@ class SlsqpStepSolver:
         if step.problem.norm == "inf":
             band = np.hstack([np.vstack([-np.eye(n), np.eye(n)]), np.ones((2 * n, 1))])
             constraints.append({"type": "ineq", "fun": lambda x: band @ x, "jac": lambda x: band})
-        starts = [x0]
-        if self.options.restart:
-            starts.append(self.lifted_start(step))
         iterations = 0
         messages: list[str] = []
         unmet: list[FloatArray] = []
-        for start in starts:
+        for start in self._starts(step, x0):
             result = minimize(
                 objective,
                 start,
@@ -186,21 +213,83 @@ class SlsqpStepSolver:
             q = np.clip(q_of(result.x), step.lower, step.upper)
             if step.is_feasible(q):
                 return StepOutcome(q, model.evaluations, iterations, "")
+            started = q_of(start)
+            # Restarts 2 and 3 may start on a feasible point: it beats an unmet pose.
+            if len(messages) > 1 and step.is_feasible(started):
+                return StepOutcome(started, model.evaluations, iterations, "")
             messages.append(str(result.message))
             unmet.append(q)
         return StepOutcome(unmet[0], model.evaluations, iterations, failure_message(messages))
+
+    def _starts(self, step: StepProblem, x0: FloatArray) -> Iterator[FloatArray]:
+        """x0, then the restarts of the module docstring in turn (each made only when the runs
+        before it failed), in the variables of the norm."""
+        yield x0
+        if not self.options.restart:
+            return
+        yield self.lifted_start(step)
+        yield lift(step, tracked_start(step) - step.q_prev)
+        for q in branch_starts(step, BRANCH_STARTS):
+            yield lift(step, q - step.q_prev)
 
     @staticmethod
     def lifted_start(step: StepProblem) -> FloatArray:
         """The Gauss-Newton point :math:`q_{i-1} + J^+ e`, clipped, in the variables of the norm."""
         error = task_error(step.problem, step.q_prev, step.target)
         q = step.q_prev + np.linalg.pinv(task_jacobian(step.problem, step.q_prev)) @ error
-        dq = np.clip(q, step.lower, step.upper) - step.q_prev
-        if step.problem.norm == 1:
-            return np.concatenate([np.maximum(dq, 0.0), np.maximum(-dq, 0.0)])
-        if step.problem.norm == "inf":
-            return np.append(dq, np.max(np.abs(dq)))
-        return dq
+        return lift(step, np.clip(q, step.lower, step.upper) - step.q_prev)
+
+
+def lift(step: StepProblem, dq: FloatArray) -> FloatArray:
+    """A step ``dq`` ``(n,)`` in the variables of the norm (module docstring)."""
+    if step.problem.norm == 1:
+        return np.concatenate([np.maximum(dq, 0.0), np.maximum(-dq, 0.0)])
+    if step.problem.norm == "inf":
+        return np.append(dq, np.max(np.abs(dq)))
+    return dq
+
+
+def tracked_start(step: StepProblem) -> FloatArray:
+    """Restart 2 of the module docstring: :math:`q_{i-1}` carried onto the pose by clipped
+    Gauss-Newton steps, until the task error is within the tolerance."""
+    problem, q = step.problem, np.array(step.q_prev, dtype=float)
+    tolerance = np.asarray(problem.tolerance, dtype=float)
+    for _ in range(TRACKING_STEPS):
+        error = task_error(problem, q, step.target)
+        if np.all(np.abs(error) <= tolerance):
+            break
+        jac = task_jacobian(problem, q)
+        # Damped least squares, the step capped: near a singularity J⁺e is huge and would throw
+        # q onto its limits.
+        dq = jac.T @ np.linalg.solve(jac @ jac.T + TRACKING_DAMPING**2 * np.eye(len(error)), error)
+        dq *= min(1.0, TRACKING_MAX_STEP / max(float(np.max(np.abs(dq))), 1e-300))
+        q = np.clip(q + dq, step.lower, step.upper)
+    return q
+
+
+def branch_starts(step: StepProblem, count: int) -> list[FloatArray]:
+    """Restart 3 of the module docstring: up to ``count`` analytic IK solutions of the pose
+    ``(n,)``, nearest :math:`q_{i-1}` first, within the step's bounds and keeping d0; none for
+    an arm the analytic IK does not take (a planar arm, fewer than six joints)."""
+    problem = step.problem
+    if problem.kind != "urdf":
+        return []
+    from redres.spatial.self_motion_param import SelfMotion, grid_points
+
+    try:
+        motion = SelfMotion(problem)  # type: ignore[arg-type]
+    except RedresError:
+        return []
+    if motion.redundancy:
+        anchor = motion.coordinates_of(step.q_prev, step.target)
+        s = grid_points(motion.grid_axes(BRANCH_SAMPLES, anchor))
+    else:
+        s = np.zeros((1, 0))
+    states = motion.states(step.target, s, step.q_prev)
+    q = states.q[states.feasible]
+    q = q[step.in_bounds(q)]
+    nearest = np.argsort(step.objective(q), kind="stable")[:count]
+    return [q[k] for k in nearest]
 
 
 def run_slsqp(problem: Problem, options: SlsqpOptions, settings: RunSettings) -> Result:
