@@ -21,7 +21,10 @@ r"""``dynamic_programming`` for URDF arms: the global optimum over branches × s
    that is the *exact-tracking optimum* reported in ``Result.info``.
 4. **Refinement inside the tolerance** (``refine``, :mod:`redres.solvers.refine`): every pose
    at once, pose tolerance, clearance, limits (and the box) as constraints; never worse,
-   never infeasible. Its path is the result.
+   never infeasible. Its path is the result. A path longer than
+   ``REFINE_WINDOW + REFINE_AHEAD`` poses is refined window after window
+   (:func:`refine_in_windows`): one linear programme's cost grows faster than its pose count,
+   a window's does not grow with the path.
 5. **Seeds**: the complete paths of per-pose methods (``sequential_seed``: ``self_motion``'s;
    ``seed_methods``: others, e.g. ``slsqp``) are candidate starts of step 4 beside the
    exact-tracking path, and the cheapest is refined (with ``refine = false`` a seed is the
@@ -36,7 +39,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -52,6 +55,9 @@ from redres.solvers.self_motion.grid import band_table
 from redres.solvers.self_motion.options import DynamicProgrammingOptions
 from redres.spatial.problem import SpatialProblem
 from redres.spatial.self_motion_param import SelfMotion, grid_points
+
+if TYPE_CHECKING:
+    from redres.solvers.refine import Refinement
 
 _TUBE_FACTOR = 4
 """Spacing ratio between tube levels."""
@@ -94,7 +100,10 @@ def solve_global_path(
     # Every layer on the same (G, K) states, g·K + k; a pose with fewer branches is padded.
     branches = [layer.shape[1] for layer in layers]
     k = max(branches, default=1)
-    states = [_padded(layer, k) for layer in layers]
+    states = layers  # padded in place: one copy of the layers in memory, not two
+    for i, layer in enumerate(layers):
+        states[i] = _padded(layer, k)
+    del layers
     masks = [_padded(ok[..., None], k)[..., 0].astype(bool) for ok in feasible]
     path = layered_path(
         q0, states, masks, cost, band_table(shape, periodic, band, k), retry_dense=False
@@ -152,9 +161,7 @@ def solve_global_path(
                 reached = problem.n_poses
         info["refined_from"] = start_name or "none (no complete path)"
         if options.refine and reached == problem.n_poses:
-            from redres.solvers.refine import refine_within_tolerance
-
-            refined = refine_within_tolerance(
+            refined = refine_in_windows(
                 problem, trajectory, options.refine_iterations, options.use_step_box
             )
             trajectory = refined.trajectory
@@ -185,6 +192,75 @@ def solve_global_path(
     # IK solves: the sampled layers (perhaps in other processes) and the tubes (here).
     evaluations = grid.shape[0] * problem.n_poses + motion.ik_calls - calls_after_sampling
     return _result(problem, options, q0, trajectory, reached, info, start_time, evaluations)
+
+
+REFINE_WINDOW = 200
+"""Poses a window of the refinement of a long path keeps (:func:`refine_in_windows`)."""
+REFINE_AHEAD = 50
+"""Poses a window refines beyond the ones it keeps: they stand for the path after it, which the
+window's programme does not see, so the kept poses do not bend towards a free end."""
+
+
+def refine_in_windows(
+    problem: SpatialProblem,
+    path: FloatArray,
+    iterations: int,
+    use_box: bool,
+    window: int = REFINE_WINDOW,
+    ahead: int = REFINE_AHEAD,
+) -> Refinement:
+    r"""Step 4 of the module docstring on ``path`` ``(N, n)``, window after window.
+
+    A path of at most ``window + ahead`` poses is refined whole
+    (:func:`~redres.solvers.refine.refine_within_tolerance`). A longer one: poses
+    :math:`a..a+w+h-1` are refined as a problem of their own, starting from the (refined)
+    configuration before :math:`a`, and the first w of them are kept (unless the step from
+    the last kept pose to pose :math:`a+w`, not yet refined, leaves the step box: then none);
+    the next window starts at :math:`a+w`, from the last kept pose. Each kept pose is a
+    refined, feasible one; when the steps across the windows' junctions cost more than the
+    windows saved, ``path`` is returned, so the result is never worse and never infeasible.
+    The linear programmes are at most
+    ``window + ahead`` poses long, so the refinement's cost grows linearly with N.
+    """
+    from redres.solvers.refine import Refinement, refine_within_tolerance
+    from redres.solvers.refine.slp import path_total
+
+    n_poses = len(path)
+    if n_poses <= window + ahead:
+        return refine_within_tolerance(problem, path, iterations, use_box)
+    q0 = np.asarray(problem.initial_joints, dtype=float)
+    given = np.array(path, dtype=float)
+    path = given.copy()
+    box = problem.step_box(use_box)
+    start_total = path_total(q0, path, problem.norm)
+    programs = accepted = windows = 0
+    first = 0
+    while first < n_poses:
+        stop = min(first + window + ahead, n_poses)
+        keep = stop if stop == n_poses else first + window
+        before = path[first - 1] if first else q0
+        part = dataclasses.replace(
+            problem, targets=problem.targets[first:stop], initial_joints=before
+        )
+        refined = refine_within_tolerance(part, path[first:stop], iterations, use_box)
+        windows += 1
+        programs += refined.linear_programs
+        accepted += refined.accepted
+        # The next window starts from the last kept pose: its step to the first pose not kept
+        # (unchanged) must keep the box for that window's start to be feasible.
+        if (
+            keep == n_poses
+            or box is None
+            or np.all(np.abs(path[keep] - refined.trajectory[keep - first - 1]) <= box)
+        ):
+            path[first:keep] = refined.trajectory[: keep - first]
+        first = keep
+    total = path_total(q0, path, problem.norm)
+    message = f"{windows} windows of {window} poses (+{ahead} ahead)"
+    if total >= start_total:  # the windows' junctions cost more than they saved
+        path, total = given, start_total
+        message += ": no lower total, the path is returned unchanged"
+    return Refinement(path, start_total, total, programs, accepted, message)
 
 
 def _padded(layer: np.ndarray, branches: int) -> np.ndarray:
