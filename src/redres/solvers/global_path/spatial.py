@@ -21,10 +21,9 @@ r"""``dynamic_programming`` for URDF arms: the global optimum over branches × s
    that is the *exact-tracking optimum* reported in ``Result.info``.
 4. **Refinement inside the tolerance** (``refine``, :mod:`redres.solvers.refine`): every pose
    at once, pose tolerance, clearance, limits (and the box) as constraints; never worse,
-   never infeasible. Its path is the result. A path longer than
-   ``REFINE_WINDOW + REFINE_AHEAD`` poses is refined window after window
-   (:func:`refine_in_windows`): one linear programme's cost grows faster than its pose count,
-   a window's does not grow with the path.
+   never infeasible. Its path is the result. A path longer than ``REFINE_WHOLE`` poses is
+   refined window after window (:func:`refine_in_windows`): one linear programme's cost grows
+   faster than its pose count, a window's does not grow with the path.
 5. **Seeds**: the complete paths of per-pose methods (``sequential_seed``: ``self_motion``'s;
    ``seed_methods``: others, e.g. ``slsqp``) are candidate starts of step 4 beside the
    exact-tracking path, and the cheapest is refined (with ``refine = false`` a seed is the
@@ -218,6 +217,10 @@ def solve_global_path(
     return result
 
 
+REFINE_WHOLE = 600
+"""Poses up to which a path is refined whole (:func:`refine_in_windows`): one programme over
+every pose is never worse than windows and its cost is still minutes at this length (the
+longest of TORM's paths is 553 poses); longer paths go window after window."""
 REFINE_WINDOW = 200
 """Poses a window of the refinement of a long path keeps (:func:`refine_in_windows`)."""
 REFINE_AHEAD = 50
@@ -232,10 +235,11 @@ def refine_in_windows(
     use_box: bool,
     window: int = REFINE_WINDOW,
     ahead: int = REFINE_AHEAD,
+    whole: int = REFINE_WHOLE,
 ) -> Refinement:
     r"""Step 4 of the module docstring on ``path`` ``(N, n)``, window after window.
 
-    A path of at most ``window + ahead`` poses is refined whole
+    A path of at most ``whole`` (or ``window + ahead``) poses is refined whole
     (:func:`~redres.solvers.refine.refine_within_tolerance`). A longer one: poses
     :math:`a..a+w+h-1` are refined as a problem of their own, starting from the (refined)
     configuration before :math:`a`, and the first w of them are kept (unless the step from
@@ -250,7 +254,7 @@ def refine_in_windows(
     from redres.solvers.refine.slp import path_total
 
     n_poses = len(path)
-    if n_poses <= window + ahead:
+    if n_poses <= max(whole, window + ahead):
         return refine_within_tolerance(problem, path, iterations, use_box)
     q0 = np.asarray(problem.initial_joints, dtype=float)
     given = np.array(path, dtype=float)
