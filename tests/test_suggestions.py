@@ -9,6 +9,7 @@ import pytest
 from redres.cli import main
 from redres.errors import RedresError, ScenarioError, closest_name
 from redres.scenario.file import builtin_text, parse_scenario
+from tests.helpers import paper_text
 
 
 @pytest.mark.parametrize(
@@ -66,6 +67,14 @@ def test_an_obstacle_containing_the_whole_path_is_refused_at_load_time() -> None
     # Around the path's circle (centre (0.2, 0), radius 0.03), clear of the base at the origin.
     with pytest.raises(ScenarioError, match=r"obstacles\[0\]\.radius: .*contains the whole path"):
         parse_scenario(paper_with_obstacle("[0.2, 0.0]", 0.1), source="my.toml")
+
+
+def test_a_short_path_on_the_obstacle_circle_is_not_refused_by_rounding() -> None:
+    # Three poses 5.115 deg apart on the paper's circle: every target is 0.03 m from the
+    # obstacle's centre up to the last bits of cos and sin, some a hair inside its radius.
+    text = paper_text(3).replace("step_deg = 3.0", "step_deg = 5.115")
+    scenario = parse_scenario(text, source="<short>")
+    assert scenario.obstacles[0].radius == 0.03
 
 
 def test_the_paper_obstacle_under_its_path_is_fine() -> None:

@@ -6,7 +6,8 @@ the user meant, and are refused when the scenario is read, in one line naming th
 
 * the robot's base lies inside the obstacle (:math:`\\|b - c\\| < r`): the first link starts
   inside it;
-* every target position of the path lies inside it (:math:`\\|p_i - c\\| < r` for all i).
+* every target position of the path lies inside it (:math:`\\|p_i - c\\| < r` for all i, up
+  to rounding: a path on its surface is inside by the last bits of cos and sin).
 
 A path that only passes through an obstacle (the paper's end-effector runs on its circle) is
 not refused: only control points and links keep d0.
@@ -21,6 +22,9 @@ from typing import Any
 import numpy as np
 
 from redres.errors import ScenarioError
+
+ON_SURFACE = 1e-9
+"""Relative distance inside an obstacle's radius that still counts as on its surface."""
 
 
 def check_obstacles_against_scene(
@@ -56,7 +60,9 @@ def check_obstacles_against_scene(
             )
         if points.shape[0]:
             farthest = float(np.max(np.hypot(points[:, 0] - cx, points[:, 1] - cy)))
-            if farthest < radius:
+            # A path on the obstacle's surface (the paper's runs on its circle) is no typo: its
+            # targets' distances are the radius up to the rounding of cos and sin.
+            if farthest < radius * (1.0 - ON_SURFACE):
                 raise ScenarioError(
                     source,
                     key,
