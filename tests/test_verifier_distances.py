@@ -8,7 +8,13 @@ import pytest
 
 from redres.spatial.distances import box_sdf, segment_box_sdf
 from redres.spatial.shapes import BoxObstacle, HalfspaceObstacle
-from redres.spatial.verify import _distance, _segment_box_local
+from redres.spatial.verify import (
+    Vec,
+    _box_signed,
+    _distance,
+    _segment_box_local,
+    _segment_segment,
+)
 
 
 def _vec(x: np.ndarray) -> tuple[float, float, float]:
@@ -35,6 +41,38 @@ def test_verifier_segment_box_against_sampling_and_the_solver() -> None:
         assert ours == pytest.approx(float(segment_box_sdf(a, b, half)), abs=1e-12)
         inside += ours < 0
     assert inside >= 25  # the penetrating branch ran
+
+
+def _every_feature(a: Vec, b: Vec, half: Vec) -> float:
+    """The apart case's minimum over both ends and all 12 edges, none skipped."""
+    best = min(_box_signed(a, half), _box_signed(b, half))
+    for axis in range(3):
+        i, j = (k for k in range(3) if k != axis)
+        for s1 in (-1.0, 1.0):
+            for s2 in (-1.0, 1.0):
+                p, q = [0.0] * 3, [0.0] * 3
+                p[i] = q[i] = s1 * half[i]
+                p[j] = q[j] = s2 * half[j]
+                p[axis], q[axis] = -half[axis], half[axis]
+                best = min(best, _segment_segment(a, b, (p[0], p[1], p[2]), (q[0], q[1], q[2])))
+    return best
+
+
+def test_skipping_edges_out_of_the_segments_reach_gives_the_same_distance() -> None:
+    rng = np.random.default_rng(11)
+    apart = 0
+    for k in range(3000):
+        half = _vec(rng.uniform(0.02, 0.5, 3))
+        a = rng.uniform(-1.0, 1.0, 3)
+        b = a + rng.normal(0.0, 0.3 if k % 2 else 1.0, 3)
+        if k % 7 == 0:  # ends on a face's plane: the region boundaries
+            axis = int(rng.integers(3))
+            a[axis] = b[axis] = half[axis] * rng.choice([-1.0, 1.0])
+        ours = _segment_box_local(_vec(a), _vec(b), half)
+        if ours > 0.0:
+            apart += 1
+            assert ours == _every_feature(_vec(a), _vec(b), half)  # the same float
+    assert apart > 1500
 
 
 def test_verifier_halfspace_and_oriented_box_match_the_shapes() -> None:

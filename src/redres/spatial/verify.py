@@ -79,6 +79,27 @@ _BOX_EDGES = tuple(
 )  # an edge runs along ``axis`` at signs (s1, s2) of the two other axes
 
 
+_REGION_MARGIN = 1e-9
+"""[m] Slack of :func:`_reaches_edge_region`: a segment this near an edge's region counts as
+reaching it (a superset of the edges is exact; only a missed one would not be)."""
+
+
+def _reaches_edge_region(
+    la: Vec, lb: Vec, half: Vec, others: list[int], signs: tuple[float, float]
+) -> bool:
+    r"""Whether the segment may reach the region of the box's exterior whose nearest box points
+    are on the edge along the axis not in ``others`` at ``signs``: :math:`s_1 x_i \ge h_i` and
+    :math:`s_2 x_j \ge h_j`, each tested on its own over the segment (a superset). The nearest
+    box point of the segment's nearest point is the clamped point, so an edge's distance is the
+    minimum only if the segment reaches its region (or its boundary, where a face region ends):
+    the other edges can be skipped."""
+    i, j = others
+    return (
+        max(signs[0] * la[i], signs[0] * lb[i]) >= half[i] - _REGION_MARGIN
+        and max(signs[1] * la[j], signs[1] * lb[j]) >= half[j] - _REGION_MARGIN
+    )
+
+
 def _segment_box_local(la: Vec, lb: Vec, half: Vec) -> float:
     r"""Signed distance between a segment and the box :math:`|x_i| \le h_i` (its frame).
 
@@ -104,8 +125,10 @@ def _segment_box_local(la: Vec, lb: Vec, half: Vec) -> float:
     if t_in > t_out:  # apart: features
         best = min(_box_signed(la, half), _box_signed(lb, half))
         for axis, s1, s2 in _BOX_EDGES:
-            p, q = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
             others = [k for k in range(3) if k != axis]
+            if not _reaches_edge_region(la, lb, half, others, (s1, s2)):
+                continue
+            p, q = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
             p[others[0]] = q[others[0]] = s1 * half[others[0]]
             p[others[1]] = q[others[1]] = s2 * half[others[1]]
             p[axis], q[axis] = -half[axis], half[axis]
