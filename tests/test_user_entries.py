@@ -398,8 +398,14 @@ def test_ctrl_c_during_the_renames_waits_for_them(
         real(target, journal)
 
     monkeypatch.setattr(staging, "_apply", signalled)
-    with pytest.raises(KeyboardInterrupt):
-        staging.install(folder, {"a.txt": b"1", "b/c.txt": b"2"}, ["a.txt", "b"], ())
+    # Python's own SIGINT handler, whatever the runner inherited: a shell starts a background
+    # job with SIGINT ignored, and then no Ctrl-C is delivered, rightly, held back or not.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            staging.install(folder, {"a.txt": b"1", "b/c.txt": b"2"}, ["a.txt", "b"], ())
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert (folder / "a.txt").read_bytes() == b"1" and (folder / "b" / "c.txt").is_file()
     assert not staging.pending(folder)
     assert sorted(p.name for p in folder.iterdir()) == ["a.txt", "b"]
