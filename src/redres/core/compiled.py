@@ -22,7 +22,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 COMPILED = os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0") and (
@@ -87,6 +87,19 @@ def compile_now(function: Callable[..., Any]) -> Callable[..., Any]:
     import numba
 
     return numba.njit(cache=True)(function)
+
+
+def compile_in_namespace(
+    namespace: dict[str, Any], helpers: Sequence[str], kernels: Mapping[str, str]
+) -> dict[str, Any]:
+    """For modules whose kernels are chosen at run time against a NumPy path: the ``helpers``
+    of ``namespace`` (a kernel module's ``vars``) replaced in place by their
+    :func:`compile_now` dispatchers, since a kernel calls whatever these names hold when it
+    compiles, then the kernels ``{key: function name}`` compiled; call only where
+    :data:`COMPILED`."""
+    for name in helpers:
+        namespace[name] = compile_now(namespace[name])
+    return {key: compile_now(namespace[name]) for key, name in kernels.items()}
 
 
 def interpreted(kernel: Callable[..., Any]) -> Callable[..., Any]:

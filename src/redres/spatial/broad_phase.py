@@ -82,15 +82,19 @@ def kernels() -> dict[str, Any] | None:
     if not _COMPILED:
         if not compiled.COMPILED:
             return None
-        jit = compiled.compile_now
-        module = vars(broad_phase_kernels)
-        # The helpers first: a kernel calls whatever these module names hold when it compiles.
-        names = ("_clip01", "_point_segment", "_segment_closest", "_segment_distance")
-        for name in (*names, "_box_bound", "_support", "_primitive_support_bound"):
-            module[name] = jit(module[name])
-        module["_primitive_bound"] = jit(module["_primitive_bound"])
-        _COMPILED["capsules"] = jit(broad_phase_kernels.capsule_bounds_kernel)
-        _COMPILED["points"] = jit(broad_phase_kernels.point_bounds_kernel)
+        helpers = (
+            "_clip01",
+            "_point_segment",
+            "_segment_closest",
+            "_segment_distance",
+            "_box_bound",
+            "_support",
+            "_primitive_support_bound",
+            "_primitive_bound",
+        )
+        kernel_names = {"capsules": "capsule_bounds_kernel", "points": "point_bounds_kernel"}
+        namespace = vars(broad_phase_kernels)
+        _COMPILED.update(compiled.compile_in_namespace(namespace, helpers, kernel_names))
     return _COMPILED
 
 

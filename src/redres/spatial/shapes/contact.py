@@ -260,13 +260,9 @@ def kernels() -> dict[str, Any] | None:
     if not _COMPILED:
         if not compiled.COMPILED:
             return None
-        jit = compiled.compile_now
-        module = globals()
-        # The helpers first: a kernel calls whatever these module names hold when it compiles.
-        for name in ("_box_sdf3", "_clip", "_cylinder_sdf", "_segment_in_frame"):
-            module[name] = jit(module[name])
-        _COMPILED["box"] = jit(box_contact_kernel)
-        _COMPILED["cylinder"] = jit(cylinder_contact_kernel)
+        helpers = ("_box_sdf3", "_clip", "_cylinder_sdf", "_segment_in_frame")
+        kernel_names = {"box": "box_contact_kernel", "cylinder": "cylinder_contact_kernel"}
+        _COMPILED.update(compiled.compile_in_namespace(globals(), helpers, kernel_names))
     return _COMPILED
 
 
