@@ -84,21 +84,27 @@ def test_sigint_once_poses_are_solved_leaves_a_folder_saying_so(
 ) -> None:
     out = tmp_path / "res"
     env = {**os.environ, "PYTHONPATH": str(Path(redres.__file__).parents[1])}
-    # Four turns of the paper's circle: one turn can end within half a second of its first
-    # checkpoint on a quiet machine, before the signal lands.
+    # Four turns of the paper's circle: the graph search, the refinement and the bound that
+    # follow the seed's checkpoint take seconds, so the signal lands during them.
     argv = ["-m", "redres", "run", str(_scenario(tmp_path, 480)), "--method"]
     argv += ["dynamic_programming", "--out", str(out)]
     child = subprocess.Popen([sys.executable, *argv], env=env, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while not (out / "summary.json").exists() and time.monotonic() < deadline:
-        time.sleep(0.05)  # the first checkpoint: poses are solved
-    time.sleep(0.2)
+    deadline = time.monotonic() + 120
+    checkpoint: dict[str, object] = {}
+    while checkpoint.get("solved_poses") != 480 and time.monotonic() < deadline:
+        time.sleep(0.05)  # the seed's checkpoint: every pose is solved
+        if (out / "summary.json").exists():  # written by atomic renames: never half a file
+            checkpoint = _summary(out)
+    assert child.poll() is None, "the run ended before the signal could land"
+    assert checkpoint["status"] == "interrupted" and checkpoint["solved_poses"] == 480
+    assert str(checkpoint["message"]).startswith("in progress")
     child.send_signal(signal.SIGINT)
     _, err = child.communicate(timeout=60)
     assert child.returncode == 130, err.decode()[-500:]
     summary = _summary(out)
     assert summary["status"] == "interrupted"
     assert summary["method"] == "dynamic_programming"
+    assert "during" in str(summary["message"]), summary["message"]
 
 
 def test_ctrl_c_in_a_urdf_arms_refinement_keeps_the_searched_path(

@@ -254,6 +254,7 @@ def _solve_and_write(
     # they write included, under a fifth of the run.
     next_write, interval = [time.monotonic() + CHECKPOINT_INTERVAL_S], [CHECKPOINT_INTERVAL_S]
     growing = GrowingCheck(scenario)
+    wrote_complete = [False]
 
     def write(run: Run, extra: dict[str, bytes] | None = None) -> None:
         if folder is None:
@@ -279,7 +280,11 @@ def _solve_and_write(
     def on_step(partial: Result) -> None:
         if on_progress is not None:
             on_progress(partial)
-        if folder is not None and time.monotonic() >= next_write[0]:
+        # A global method's seed that has met every pose is written at once, interval or not:
+        # what follows (the graph search, the refinement, the bound) calls back no more.
+        complete = len(partial.steps) == partial.n_poses and not wrote_complete[0]
+        if folder is not None and (complete or time.monotonic() >= next_write[0]):
+            wrote_complete[0] = wrote_complete[0] or complete
             started = time.monotonic()
             stopped = dataclasses.replace(
                 partial,
