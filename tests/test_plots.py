@@ -407,7 +407,10 @@ def test_cli_run_plot_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert "pictures         arm.png, joints.png, clearance.png, motion.gif, viewer.html" in (
         captured.out
     )
-    assert captured.err == ""  # no progress bar when stderr is not a terminal
+    # No progress bar when stderr is not a terminal: at most the log's lines (one each 10 s,
+    # which a loaded machine can reach), never a redrawn line.
+    assert "\r" not in captured.err
+    assert all(line.startswith("redres: ") for line in captured.err.splitlines())
     for name in ("arm.png", "joints.png", "clearance.png", "motion.gif"):
         (out / name).unlink()
     assert main(["plot", str(out), "--no-gif"]) == 0
