@@ -2,11 +2,11 @@ r"""The verifier's own clearance for collision geometry: exact meshes, coal call
 
 Shares nothing with :mod:`redres.spatial.collision_model` but the scenario's input (the
 elements read from the URDF, the obstacles, the pairs): placements come from the verifier's
-forward kinematics (yourdfpy's scene graph), every mesh is its exact triangle set (a BVH built
-here, never the solver's hull), there is no broad phase, and a mesh against a half-space is
-the lowest vertex, :math:`\min_v n \cdot v - \text{offset}` (exact for a polytope). Since a
-hull contains its mesh, a trajectory the solver cleared on hulls clears here too
-(conservative solver geometry is accepted).
+forward kinematics (:mod:`redres.spatial.verify_kinematics`), every mesh is its exact
+triangle set (a BVH built here, never the solver's hull), there is no broad phase, and a mesh
+against a half-space is the lowest vertex, :math:`\min_v n \cdot v - \text{offset}` (exact
+for a polytope). Since a hull contains its mesh, a trajectory the solver cleared on hulls
+clears here too (conservative solver geometry is accepted).
 """
 
 from __future__ import annotations

@@ -1,10 +1,11 @@
 """Independent verification of a spatial trajectory against its scenario.
 
-Shares nothing with the solver side: forward kinematics are yourdfpy's own (``update_cfg`` and
-``get_transform`` on the URDF's scene graph), the chain is found by walking the URDF's joints
-here, and the distances are written out plainly with :mod:`math` (capsule–box from the
-closest features, or the deepest point of the segment inside). Only the
-:class:`~redres.verify.Verification` record is shared with the planar verifier.
+Shares nothing with the solver side: forward kinematics are the verifier's own, batched over
+the trajectory from the URDF as yourdfpy parses it (:mod:`redres.spatial.verify_kinematics`),
+the chain is found by walking the URDF's joints here, and the distances are written out
+plainly with :mod:`math` (capsule–box from the closest features, or the deepest point of the
+segment inside). Only the :class:`~redres.verify.Verification` record is shared with the
+planar verifier.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, Sph
 from redres.spatial.scenario import SpatialScenario
 from redres.spatial.shapes.halfspace import HalfspaceObstacle
 from redres.spatial.tool_bodies import body_pair_set
+from redres.spatial.verify_kinematics import VerifierKinematics
 from redres.spatial.verify_seam import PositionOnly, seam_frames, torch_angles
 from redres.verify.verdict import SLACK, PoseFigures, Verification, row_failures, unusable
 
@@ -313,7 +315,7 @@ def verify_spatial_trajectory(
     except ImportError:
         raise MissingExtraError("yourdfpy", "urdf", "verifying URDF robots") from None
     spec = scenario.robot
-    model = yourdfpy.URDF.load(spec.urdf_path, build_scene_graph=True, load_meshes=False)
+    model = yourdfpy.URDF.load(spec.urdf_path, build_scene_graph=False, load_meshes=False)
     moving = [j for j in _chain(model, spec.base_link, spec.tip_link) if j.type != "fixed"]
     n = len(moving)
     traj = np.asarray(trajectory, dtype=float)
@@ -338,9 +340,6 @@ def verify_spatial_trajectory(
 
     tool = _tool_transform(getattr(spec, "tool", ()))
 
-    def frame(link: str) -> np.ndarray:
-        return np.asarray(model.get_transform(link, spec.base_link), dtype=float)
-
     pair_set = clearance_spec.collision
     exact = None if pair_set is None else ExactClearance(pair_set, scenario.obstacles)
     bodies = None  # capsule geometry: the tool bodies themselves (in the pair set otherwise)
@@ -355,9 +354,14 @@ def verify_spatial_trajectory(
 
     last = min(poses, scenario.n_poses)
     rows = range(len(traj)) if free_motion else range(figures.poses_done + 1, last + 1)
+    kinematics = VerifierKinematics(model, spec.base_link, [joint.name for joint in moving])
+    link_poses = kinematics.link_poses(traj[rows.start : rows.stop])
     for i in rows:
         q = [float(v) for v in traj[i]]
-        model.update_cfg({joint.name: value for joint, value in zip(moving, q, strict=True)})
+
+        def frame(link: str, row: int = i - rows.start) -> np.ndarray:
+            return link_poses[link][row]
+
         tip = frame(spec.tip_link) @ tool
         if not free_motion:
             target = scenario.targets[i - 1]
