@@ -11,7 +11,7 @@ import pytest
 
 import redres
 import redres.runner as runner_module
-import redres.spatial.verify as spatial_verify
+from redres.spatial.verify_distances import CapsuleClearance
 from redres.verify import GrowingCheck, verify_trajectory
 
 DATA = Path(__file__).resolve().parents[1] / "benchmarks" / "data"
@@ -53,21 +53,21 @@ def test_each_pose_is_checked_once_and_changed_rows_are_checked_again(monkeypatc
     scenario = redres.load_scenario(str(DATA / "ur5-torch-cell.toml"))
     problem = redres.build_problem(scenario).first_poses(10)
     trajectory = redres.resolve(problem, method="slsqp").trajectory
-    calls = []
-    original = spatial_verify._distance
+    calls = []  # one pose's clearance measured per call
+    original = CapsuleClearance.smallest
     monkeypatch.setattr(
-        spatial_verify, "_distance", lambda *args: calls.append(1) or original(*args)
+        CapsuleClearance, "smallest", lambda *args: calls.append(1) or original(*args)
     )
     growing = GrowingCheck(scenario)
     growing(trajectory[:5], expect_complete=False)
-    per_pose = len(calls) / 4
+    assert len(calls) == 4
     growing(trajectory, expect_complete=False)
-    assert len(calls) == pytest.approx(per_pose * 10)  # poses 5..10 only
+    assert len(calls) == 10  # poses 5..10 only
     changed = trajectory.copy()
     changed[2, 1] -= 0.2
     calls.clear()
     revised = growing(changed, expect_complete=False)
-    assert len(calls) == pytest.approx(per_pose * 10)  # all again
+    assert len(calls) == 10  # all again
     _same(revised, verify_trajectory(scenario, changed, expect_complete=False))
 
 

@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 from redres.spatial.distances import box_sdf, segment_box_sdf
-from redres.spatial.shapes import BoxObstacle, HalfspaceObstacle
-from redres.spatial.verify import (
+from redres.spatial.shapes import BoxObstacle, HalfspaceObstacle, SphereObstacle
+from redres.spatial.verify_distances import (
+    CapsuleClearance,
     Vec,
     _box_signed,
+    _BoxFrame,
     _distance,
     _segment_box_local,
     _segment_segment,
@@ -88,3 +90,48 @@ def test_verifier_halfspace_and_oriented_box_match_the_shapes() -> None:
         for shape in (box, wall):
             solver = float(shape.capsule_distance(a[None], b[None], np.array([r]))[0])
             assert _distance(_vec(a), _vec(b), r, shape) == pytest.approx(solver, abs=1e-12)
+
+
+def test_a_box_lower_bound_never_exceeds_its_distance() -> None:
+    rng = np.random.default_rng(12)
+    box = _BoxFrame.of(BoxObstacle((0.1, 0.2, -0.1), (0.3, 0.2, 0.5), (0.8, 0.2, -0.4, 0.4)))
+    tight = 0
+    for k in range(3000):
+        a = rng.uniform(-1.0, 1.0, 3)
+        b = a + rng.normal(0.0, 0.02 if k % 3 == 0 else 0.4, 3)
+        bound, value = box.lower_bound(_vec(a), _vec(b)), box.distance(_vec(a), _vec(b))
+        assert bound <= value + 1e-15
+        tight += value - bound < 0.01
+    assert tight > 300  # short segments: a bound close enough to skip far boxes
+
+
+def test_a_pose_clearance_is_the_smallest_distance_of_every_pair(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Skipping boxes by their bound gives the same float as measuring every pair."""
+    rng = np.random.default_rng(13)
+    obstacles = [
+        BoxObstacle((0.5, 0.0, -0.05), (0.4, 0.9, 0.2)),
+        BoxObstacle((0.1, 0.2, -0.1), (0.3, 0.2, 0.5), (0.8, 0.2, -0.4, 0.4)),
+        BoxObstacle((-0.4, 0.5, 0.6), (0.1, 0.1, 0.1), (0.3, -0.5, 0.1, 0.8)),
+        SphereObstacle((0.3, 0.0, 0.6), 0.05),
+        HalfspaceObstacle((1.0, 0.0, 0.0), -0.35),
+    ]
+    poses = []
+    for _ in range(300):
+        ends = rng.uniform(-0.8, 0.8, (7, 3))
+        radii = rng.uniform(0.0, 0.06, 6)
+        poses.append([(_vec(ends[i]), _vec(ends[i + 1]), float(radii[i])) for i in range(6)])
+    every = [min(_distance(a, b, r, o) for o in obstacles for a, b, r in p) for p in poses]
+    measured = []
+    distance = _BoxFrame.distance
+
+    def counted(box: _BoxFrame, a: Vec, b: Vec) -> float:
+        measured.append(1)
+        return distance(box, a, b)
+
+    monkeypatch.setattr(_BoxFrame, "distance", counted)
+    clearance = CapsuleClearance(obstacles)
+    assert [clearance.smallest(segments) for segments in poses] == every  # the same floats
+    assert len(measured) < 0.8 * 300 * 6 * 3  # boxes were skipped
+    assert CapsuleClearance([]).smallest(poses[0]) == np.inf
