@@ -166,3 +166,16 @@ def test_a_mimic_or_floating_joint_in_the_chain_is_refused(tmp_path: Path) -> No
     path.write_text(SMALL.replace('name="spin" type="continuous"', 'name="spin" type="floating"'))
     with pytest.raises(UnsupportedRobotError, match="'spin' of type 'floating'"):
         VerifierKinematics(_load(path), "world", ["spin", "slide", "bend"])
+
+
+def test_the_links_asked_for_come_with_their_ancestors_only(tmp_path: Path) -> None:
+    path = tmp_path / "small.urdf"
+    path.write_text(SMALL)
+    chain = ["spin", "slide", "bend", "grip"]
+    kinematics = VerifierKinematics(_load(path), "c", chain)
+    rows = np.random.default_rng(7).uniform(-1.0, 1.0, (9, 4))
+    every = kinematics.link_poses(rows)
+    some = kinematics.link_poses(rows, ["tip"])
+    assert set(some) == {"world", "base", "a", "b", "c", "tip"}
+    for link, poses in some.items():
+        assert np.array_equal(poses, every[link])

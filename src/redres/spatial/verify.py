@@ -177,7 +177,10 @@ def verify_spatial_trajectory(
     last = min(poses, scenario.n_poses)
     rows = range(len(traj)) if free_motion else range(figures.poses_done + 1, last + 1)
     kinematics = VerifierKinematics(model, spec.base_link, [joint.name for joint in moving])
-    link_poses = kinematics.link_poses(traj[rows.start : rows.stop])
+    needed = {spec.tip_link, *(joint.child for joint in moving), *(j.parent for j in moving)}
+    for placed in (exact, bodies):
+        needed |= {element.link for element in placed.pair_set.elements} if placed else set()
+    link_poses = kinematics.link_poses(traj[rows.start : rows.stop], needed)
     tips = link_poses[spec.tip_link] @ tool
     segments_of = _segments(link_poses, tips, spec.base_link, moving, clearance_spec)
     if not free_motion:

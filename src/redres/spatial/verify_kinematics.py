@@ -24,7 +24,7 @@ not actuated). Poses are expressed in the base link's frame,
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -85,6 +85,7 @@ class VerifierKinematics:
                 stack.append(joint.child)
         self.base_link = base_link
         self.roots = roots
+        self._placing = {joint.child: joint for joint in joints}
 
     def _value(self, joint: Any, rows: np.ndarray) -> np.ndarray | None:
         """The joint's values over the rows [rad or m], ``None`` where it does not move."""
@@ -101,13 +102,33 @@ class VerifierKinematics:
             return rows[:, self.column[joint.name]]
         return np.zeros(rows.shape[0])
 
-    def link_poses(self, rows: np.ndarray) -> dict[str, np.ndarray]:
-        """Every link's pose ``(m, 4, 4)`` in the base link's frame, for joint rows ``(m, n)``."""
+    def _joints_placing(self, links: Iterable[str]) -> set[str]:
+        """Names of the joints between the roots and ``links`` (and the base link)."""
+        names = set()
+        for link in {*links, self.base_link}:
+            while link in self._placing:
+                joint = self._placing[link]
+                names.add(joint.name)
+                link = joint.parent
+        return names
+
+    def link_poses(
+        self, rows: np.ndarray, links: Iterable[str] | None = None
+    ) -> dict[str, np.ndarray]:
+        """Link poses ``(m, 4, 4)`` in the base link's frame, for joint rows ``(m, n)``.
+
+        Args:
+            rows: joint values [rad or m], a column per chain joint; one row may be 1-D.
+            links: the links wanted (their ancestors come too); ``None``: every link.
+        """
         rows = np.atleast_2d(np.asarray(rows, dtype=float))
         count = rows.shape[0]
         identity = np.broadcast_to(np.eye(4), (count, 4, 4))
         poses: dict[str, np.ndarray] = {link: identity for link in self.roots}
+        wanted = None if links is None else self._joints_placing(links)
         for joint in self.order:
+            if wanted is not None and joint.name not in wanted:
+                continue
             origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
             placed = poses[joint.parent] @ origin
             q = self._value(joint, rows)
