@@ -182,7 +182,9 @@ def verify_spatial_trajectory(
         needed |= {element.link for element in placed.pair_set.elements} if placed else set()
     link_poses = kinematics.link_poses(traj[rows.start : rows.stop], needed)
     tips = link_poses[spec.tip_link] @ tool
-    segments_of = _segments(link_poses, tips, spec.base_link, moving, clearance_spec)
+    segments_of = (
+        _segments(link_poses, tips, spec.base_link, moving, clearance_spec) if exact is None else []
+    )
     if not free_motion:
         targets = scenario.targets[rows.start - 1 : rows.stop - 1]
         desired = [_target_rotation(target[3:]) for target in targets]
@@ -190,22 +192,20 @@ def verify_spatial_trajectory(
         e_rot = _angles(tips[:, :3, :3], np.reshape(desired, (-1, 3, 3)), free_axis)
     for i in rows:
         q = [float(v) for v in traj[i]]
+        row = i - rows.start  # in the arrays of the rows checked
 
-        def frame(link: str, row: int = i - rows.start) -> np.ndarray:
+        def frame(link: str, row: int = row) -> np.ndarray:
             return link_poses[link][row]
 
-        tip = tips[i - rows.start]
         if not free_motion:
-            row = i - rows.start
             figures.add_errors(i, float(e_pos[row]), float(e_rot[row]), pose_tolerance)
             if weld:
-                angles = torch_angles(tip[:3, :3], desired[row], frames[i - 1])
+                angles = torch_angles(tips[row, :3, :3], desired[row], frames[i - 1])
                 figures.add_weld_angles(i, angles, weld_limits)
         if exact is not None:
             _collision_clearance(figures, i, exact.pairs(frame))
-        segments = segments_of[i - rows.start]
-        if exact is None:
-            figures.add_clearance(i, capsules.smallest(segments), d0)
+        else:
+            figures.add_clearance(i, capsules.smallest(segments_of[row]), d0)
             if bodies is not None:
                 _body_clearance(figures, i, bodies.pairs(frame))
         for j, joint in enumerate(moving):
