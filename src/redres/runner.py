@@ -12,7 +12,6 @@ import time
 from collections.abc import Callable, Iterable, Mapping
 from contextlib import nullcontext
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,7 +23,6 @@ from redres.core.result import Result, Status
 from redres.errors import UnreachablePoseError
 from redres.methods.kernel_load import load_kernels, with_timings
 from redres.methods.registry import check_method_kind, plan_run, resolve
-from redres.results.atomic import write_bytes_atomic
 from redres.results.folder import CORE, OWNED, STEPS, SUMMARY, TIMED, TRAJECTORY, ResultFolder
 from redres.results.scenario_copy import INPUTS, scenario_copy
 from redres.results.summary import summary_dict, summary_json
@@ -44,13 +42,6 @@ class Run:
     result: Result
     verification: Verification
     summary: dict[str, Any]
-
-
-def options_as_dict(options: Any) -> dict[str, Any]:
-    """An options dataclass as a plain dict (for ``summary.json``)."""
-    if dataclasses.is_dataclass(options) and not isinstance(options, type):
-        return dataclasses.asdict(options)
-    return {}
 
 
 def checked(
@@ -113,16 +104,6 @@ def scenario_copy_files(
     return scenario_copy(scenario, header, (*OWNED, *taken), inputs, folder)
 
 
-def write_scenario_copy(out_dir: Path, scenario: Scenario, plan: RunPlan) -> None:
-    """Write the scenario copy (``scenario.toml`` and its ``inputs/``) into ``out_dir`` alone.
-
-    :func:`run_scenario` writes the copy together with the run's files, as one set; this is
-    for a folder that only needs the scenario.
-    """
-    for name, data in scenario_copy_files(scenario, plan).items():
-        write_bytes_atomic(Path(out_dir) / name, data)
-
-
 def run_files(run: Run) -> dict[str, bytes]:
     """``trajectory.csv``, ``steps.csv`` and ``summary.json`` of ``run``, as bytes."""
     return {
@@ -130,12 +111,6 @@ def run_files(run: Run) -> dict[str, bytes]:
         STEPS: steps_csv(run.result.steps).encode("utf-8"),
         SUMMARY: summary_json(run.summary).encode("utf-8"),
     }
-
-
-def write_outputs(out_dir: Path, run: Run) -> None:
-    """Write ``trajectory.csv``, ``steps.csv`` and ``summary.json``, each atomically."""
-    for name, data in run_files(run).items():
-        write_bytes_atomic(Path(out_dir) / name, data)
 
 
 def plan_scenario_run(

@@ -86,9 +86,3 @@ def pixel_mapper(figure: Figure, ax: Any) -> Callable[[Any], Any]:
         return flat.reshape(array.shape)
 
     return to_pixel
-
-
-def data_to_pixel(figure: Figure, ax: Any, x: float, y: float) -> tuple[int, int]:
-    """Integer pixel ``(column, row)`` of one data point ``(x, y)`` (see :func:`pixel_mapper`)."""
-    column, row = pixel_mapper(figure, ax)((x, y))
-    return int(round(column)), int(round(row))

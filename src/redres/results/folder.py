@@ -103,14 +103,6 @@ class ResultFolder:
     def summary_file(self) -> Path:
         return self.path / SUMMARY
 
-    @property
-    def steps_file(self) -> Path:
-        return self.path / STEPS
-
-    def is_result_folder(self) -> bool:
-        """Whether the folder holds any file a run writes."""
-        return any((self.path / name).is_file() for name in MARKERS)
-
     @contextmanager
     def locked(self, new_run: bool = True) -> Iterator[ResultFolder]:
         """Hold the folder's lock (creating the folder) while the block runs.

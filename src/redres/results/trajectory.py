@@ -13,9 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from redres.errors import RedresError
-from redres.results.atomic import write_text_atomic
 from redres.core.result import StepRecord
+from redres.errors import RedresError
 
 
 def trajectory_csv(trajectory: np.ndarray) -> str:
@@ -27,10 +26,6 @@ def trajectory_csv(trajectory: np.ndarray) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_trajectory(path: str | os.PathLike[str], trajectory: np.ndarray) -> None:
-    write_text_atomic(path, trajectory_csv(np.asarray(trajectory, dtype=float)))
-
-
 def read_trajectory(path: str | os.PathLike[str]) -> np.ndarray:
     """Read a ``trajectory.csv`` back into a ``(k + 1, n)`` array [rad].
 
@@ -39,8 +34,8 @@ def read_trajectory(path: str | os.PathLike[str]) -> np.ndarray:
             no header, a row with another number of joints than the header (a truncated
             file), or a value that is no finite number.
     """
-    from redres.errors import toml_repr
     from redres.core.limits import file_size_problem
+    from redres.errors import toml_repr
 
     too_large = file_size_problem(path, "trajectory file")
     if too_large is not None:  # refused on its size, before it is read

@@ -20,7 +20,6 @@ from pathlib import Path
 import numpy as np
 
 from redres.errors import RedresError
-from redres.results.atomic import write_text_atomic
 from redres.results.json_text import json_text
 
 
@@ -76,19 +75,6 @@ def joint_trajectory_dict(
         "joint_names": list(joint_names),
         "points": points,
     }
-
-
-def write_timed_files(
-    folder: Path,
-    joint_names: list[str],
-    time: np.ndarray,
-    q: np.ndarray,
-    dq: np.ndarray,
-    ddq: np.ndarray,
-) -> None:
-    """Write ``trajectory_timed.csv`` and ``trajectory.json`` into ``folder`` atomically."""
-    for name, data in timed_files(joint_names, time, q, dq, ddq).items():
-        write_text_atomic(folder / name, data.decode("utf-8"))
 
 
 def timed_files(

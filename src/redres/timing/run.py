@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -24,8 +23,6 @@ if TYPE_CHECKING:
     from redres.runner import Run
     from redres.scenario.timing_spec import TimingSpec
     from redres.timing.parametrize import TimedTrajectory
-
-TIMED_FILES = ("trajectory_timed.csv", "trajectory.json")
 
 
 def joint_names(scenario: Scenario) -> list[str]:
@@ -140,18 +137,6 @@ def urscript_text(scenario: Scenario, timed: TimedTrajectory) -> str:
         spec.max_joint_velocity,
         spec.max_joint_acceleration,
     )
-
-
-def write_timing(folder: Path, scenario: Scenario, timed: TimedTrajectory) -> None:
-    """``trajectory_timed.csv``, ``trajectory.json`` (and with ``[export] urscript``,
-    ``trajectory.script``) of ``timed`` into ``folder``."""
-    from redres.results.atomic import write_text_atomic
-    from redres.timing.files import write_timed_files
-    from redres.timing.urscript import FILE_NAME
-
-    write_timed_files(folder, joint_names(scenario), timed.time, timed.q, timed.dq, timed.ddq)
-    if scenario.timing is not None and scenario.timing.urscript:
-        write_text_atomic(folder / FILE_NAME, urscript_text(scenario, timed))
 
 
 def finish_timing(run: Run) -> tuple[Run, dict[str, bytes]]:
