@@ -13,7 +13,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from redres.cli.signals import stop_on_signals
+from redres.cli.progress import _isatty
+from redres.cli.signals import EXIT_INTERRUPTED as EXIT_INTERRUPTED  # 130, as shells report SIGINT
 from redres.core.plan import RunPlan
 from redres.errors import OutputError, OutputWriteError, ScenarioError, UnknownNameError
 from redres.methods.registry import METHODS, method_names
@@ -21,7 +22,7 @@ from redres.results.folder import check_folder_name
 from redres.scenario.file import load_scenario
 from redres.scenario.model import Scenario
 
-EXIT_OK, EXIT_UNMET, EXIT_INPUT, EXIT_WRITE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_OK, EXIT_UNMET, EXIT_INPUT, EXIT_WRITE = 0, 1, 2, 3
 
 
 TABLE_WIDTH = 100
@@ -48,6 +49,16 @@ class Parser(argparse.ArgumentParser):
         self.exit(EXIT_INPUT, f"error: {message} (see '{self.prog} --help')\n")
 
 
+def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
+    """The optional positional ``scenario``: a TOML file or a built-in name."""
+    parser.add_argument(
+        "scenario",
+        nargs="?",
+        default="paper-circle",
+        help="a TOML file or a built-in name (default: paper-circle)",
+    )
+
+
 def add_wide_flag(parser: argparse.ArgumentParser) -> None:
     """``--wide``: every column of the table, whatever the terminal's width."""
     parser.add_argument(
@@ -63,11 +74,9 @@ def table_width(args: argparse.Namespace) -> int | None:
     (``TABLE_WIDTH`` when stdout is not a terminal: a log keeps the compact table)."""
     if getattr(args, "wide", False):
         return None
-    try:
-        interactive = sys.stdout.isatty()
-    except (AttributeError, ValueError):
-        interactive = False
-    return shutil.get_terminal_size((TABLE_WIDTH, 24)).columns if interactive else TABLE_WIDTH
+    if not _isatty(sys.stdout):
+        return TABLE_WIDTH
+    return shutil.get_terminal_size((TABLE_WIDTH, 24)).columns
 
 
 def load_with_method(name: str, method: str | None) -> tuple[Scenario, str]:
@@ -202,10 +211,3 @@ def read_only_file_system(path: Path) -> bool:
         return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
     except OSError:
         return False
-
-
-@contextmanager
-def sigterm_as_interrupt() -> Iterator[None]:
-    """SIGTERM (and SIGINT) stop a run like Ctrl-C does, within a second (:mod:`.signals`)."""
-    with stop_on_signals():
-        yield

@@ -16,15 +16,16 @@ from redres.cli.catalog import robot_kinds
 from redres.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
+    add_scenario_argument,
     add_wide_flag,
     default_out_dir,
     prepare_out_dir,
-    sigterm_as_interrupt,
     table_width,
     uses_numba,
 )
 from redres.cli.progress import progress_bar
 from redres.cli.progress_log import progress_log
+from redres.cli.signals import stop_on_signals
 from redres.compare import (
     CompareRow,
     ComparisonInterrupted,
@@ -43,12 +44,7 @@ def register(sub: Any) -> None:
     compare = sub.add_parser(
         "compare", help="run several methods on one scenario and tabulate them side by side"
     )
-    compare.add_argument(
-        "scenario",
-        nargs="?",
-        default="paper-circle",
-        help="a TOML file or a built-in name (default: paper-circle)",
-    )
+    add_scenario_argument(compare)
     compare.add_argument(
         "--methods",
         help="comma-separated method names (default: every method that takes the scenario's "
@@ -119,7 +115,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             bar.write(f"compare: [{started}/{len(names)}] {row.method}: {row_outcome(row)}")
 
         try:
-            with sigterm_as_interrupt():
+            with stop_on_signals():
                 rows = compare_methods(
                     scenario,
                     names,

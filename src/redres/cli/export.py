@@ -30,15 +30,13 @@ def cmd_export(args: argparse.Namespace) -> int:
     from redres.timing.urscript import FILE_NAME, urscript_program
 
     folder: Path = args.folder
-    for name in ("scenario.toml", "trajectory.csv", "summary.json"):
-        if not (folder / name).is_file():
-            raise RedresError(f"{folder}: not a result folder (no {name})")
+    result = ResultFolder(folder)
+    result.check_files()
     timed_csv = folder / "trajectory_timed.csv"
     if not timed_csv.is_file():
         raise RedresError(
             f"{folder}: no trajectory_timed.csv (add [timing] to scenario.toml, then redres time)"
         )
-    result = ResultFolder(folder)
     with result.locked(new_run=False):  # written as the folder's own entry, as a run writes it
         scenario, _, _ = result.read(need_summary=True)
         if scenario.timing is None:

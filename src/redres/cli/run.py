@@ -10,16 +10,17 @@ from redres.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_UNMET,
+    add_scenario_argument,
     default_out_dir,
     load_with_method,
     note_dropped_options,
     note_no_step_box,
     output_folder,
-    sigterm_as_interrupt,
     uses_numba,
 )
 from redres.cli.progress import progress_bar
 from redres.cli.progress_log import progress_log
+from redres.cli.signals import stop_on_signals
 from redres.core.result import Result, Status
 from redres.errors import RedresError
 from redres.methods.registry import check_method_kind, method_names, require_extras
@@ -29,12 +30,7 @@ from redres.scenario.model import Scenario
 
 def register(sub: Any) -> None:
     run = sub.add_parser("run", help="solve a scenario; write trajectory.csv and summary.json")
-    run.add_argument(
-        "scenario",
-        nargs="?",
-        default="paper-circle",
-        help="a TOML file or a built-in name (default: paper-circle)",
-    )
+    add_scenario_argument(run)
     run.add_argument("--method", help=f"one of: {', '.join(method_names())}")
     run.add_argument(
         "--out",
@@ -203,7 +199,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         log.on_result(result)
 
     with log:
-        with output_folder(out) as out_dir, sigterm_as_interrupt(), bar:
+        with output_folder(out) as out_dir, stop_on_signals(), bar:
             run = run_scenario(
                 scenario,
                 out_dir=out_dir,

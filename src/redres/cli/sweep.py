@@ -16,17 +16,18 @@ from typing import Any
 from redres.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
+    add_scenario_argument,
     add_wide_flag,
     default_out_dir,
     load_with_method,
     note_dropped_options,
     note_no_step_box,
     output_folder,
-    sigterm_as_interrupt,
     table_width,
     uses_numba,
 )
 from redres.cli.progress import progress_bar
+from redres.cli.signals import stop_on_signals
 from redres.compare import CompareRow
 from redres.errors import RedresError
 from redres.methods.registry import require_extras
@@ -52,12 +53,7 @@ def register(sub: Any) -> None:
             "--method gradient_projection --set gain=0.01,0.02,0.05"
         ),
     )
-    sweep.add_argument(
-        "scenario",
-        nargs="?",
-        default="paper-circle",
-        help="a TOML file or a built-in name (default: paper-circle)",
-    )
+    add_scenario_argument(sweep)
     sweep.add_argument("--method", help="the method to sweep (default: the scenario's)")
     sweep.add_argument(
         "--set",
@@ -163,7 +159,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             bar.update(1)
 
         try:
-            with sigterm_as_interrupt():
+            with stop_on_signals():
                 rows = run_sweep(
                     scenario,
                     method,

@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any
 
 from redres.cli.common import EXIT_OK
-from redres.errors import RedresError
 
 
 def register(sub: Any) -> None:
@@ -21,13 +20,12 @@ def register(sub: Any) -> None:
 
 
 def cmd_time(args: argparse.Namespace) -> int:
+    from redres.results.folder import ResultFolder
     from redres.timing.folder import time_result_folder
     from redres.timing.parametrize import import_toppra
 
     folder: Path = args.folder
-    for name in ("scenario.toml", "trajectory.csv", "summary.json"):
-        if not (folder / name).is_file():
-            raise RedresError(f"{folder}: not a result folder (no {name})")
+    ResultFolder(folder).check_files()
     import_toppra()
     timed, summary = time_result_folder(folder)
     if "tool_speed" in timed.details:

@@ -299,6 +299,13 @@ class ResultFolder:
 
         return read_trajectory(self.trajectory_file)
 
+    def check_files(self, need_summary: bool = True) -> None:
+        """Raise a one-line :class:`RedresError` naming the first of ``scenario.toml``,
+        ``trajectory.csv`` (and ``summary.json`` when ``need_summary``) the folder lacks."""
+        for name in (SCENARIO, TRAJECTORY) + ((SUMMARY,) if need_summary else ()):
+            if not (self.path / name).is_file():
+                raise RedresError(f"{self.path}: not a result folder (no {name})")
+
     def read(self, need_summary: bool = False) -> tuple[Any, np.ndarray, dict[str, Any]]:
         """The folder's scenario, trajectory ``(k + 1, n)`` and summary (``{}`` if absent).
 
@@ -309,10 +316,7 @@ class ResultFolder:
         from redres.scenario.file import load_scenario
 
         self.settle()
-        needed = (SCENARIO, TRAJECTORY) + ((SUMMARY,) if need_summary else ())
-        for name in needed:
-            if not (self.path / name).is_file():
-                raise RedresError(f"{self.path}: not a result folder (no {name})")
+        self.check_files(need_summary)
         summary = self.read_summary()
         return load_scenario(self.scenario_file), self.read_trajectory(), summary
 
