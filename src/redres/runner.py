@@ -24,8 +24,9 @@ from redres.errors import UnreachablePoseError
 from redres.methods.kernel_load import load_kernels, with_timings
 from redres.methods.registry import check_method_kind, plan_run, resolve
 from redres.results.folder import CORE, OWNED, STEPS, SUMMARY, TIMED, TRAJECTORY, ResultFolder
+from redres.results.json_text import json_text
 from redres.results.scenario_copy import INPUTS, scenario_copy
-from redres.results.summary import summary_dict, summary_json
+from redres.results.summary import summary_dict
 from redres.results.trajectory import steps_csv, trajectory_csv
 from redres.scenario.model import Scenario
 from redres.scenario.reachability import Reachability, reachability
@@ -109,7 +110,7 @@ def run_files(run: Run) -> dict[str, bytes]:
     return {
         TRAJECTORY: trajectory_csv(np.asarray(run.result.trajectory, dtype=float)).encode(),
         STEPS: steps_csv(run.result.steps).encode("utf-8"),
-        SUMMARY: summary_json(run.summary).encode("utf-8"),
+        SUMMARY: json_text(run.summary).encode("utf-8"),
     }
 
 

@@ -37,8 +37,5 @@ def next_steps(summary: dict[str, Any], scenario: str, keep_going: bool) -> list
     tries.append(f"'redres compare {scenario}' to see how the other methods fare")
     if not keep_going and status == "infeasible":
         tries.append("--keep-going to see every pose that fails, not only the first")
-    seen: list[str] = []
-    for hint in tries:
-        if hint not in seen:
-            seen.append(hint)
+    seen = list(dict.fromkeys(tries))  # each hint once, in order
     return [f"  next             {seen[0]}"] + [f"                   {hint}" for hint in seen[1:]]

@@ -203,10 +203,9 @@ def compare_page(folder: Path) -> str:
 
 def summary_table(summary: dict[str, Any]) -> str:
     """A two-column table of the figures of ``summary.json``."""
-    rows = []
-    for key, label, fmt in _SUMMARY_ROWS:
-        if key in summary:
-            rows.append((label, _format(summary[key], fmt)))
+    rows = [
+        (label, _format(summary[key], fmt)) for key, label, fmt in _SUMMARY_ROWS if key in summary
+    ]
     failures = summary.get("verification_failures") or []
     if failures:
         rows.append(("verification failures", "; ".join(str(f) for f in failures)))

@@ -8,7 +8,6 @@ from typing import Any
 from redres.bounds import summary_fields
 from redres.core.kinds import kind_of
 from redres.core.result import Result
-from redres.results.json_text import json_text
 from redres.scenario.model import Scenario
 from redres.verify import Verification
 
@@ -64,8 +63,3 @@ def summary_dict(
         "options": options,
         "info": result.info,
     }
-
-
-def summary_json(summary: dict[str, Any]) -> str:
-    """``summary.json``'s text: strict JSON (an infinite option is written ``"inf"``)."""
-    return json_text(summary)

@@ -78,7 +78,7 @@ def time_result_folder(folder: Path) -> tuple[TimedTrajectory, dict[str, Any]]:
         RedresError: no ``[timing]``, a trajectory the verifier rejects, or a summary that
             contradicts the folder (one line naming the file, the key and the value).
     """
-    from redres.results.summary import summary_json
+    from redres.results.json_text import json_text
     from redres.timing.files import timed_files
     from redres.verify import verify_trajectory
 
@@ -110,5 +110,5 @@ def time_result_folder(folder: Path) -> tuple[TimedTrajectory, dict[str, Any]]:
         if scenario.timing.urscript or (folder / URSCRIPT).is_file():
             # a program from an earlier timing must never stay beside new timed files
             files[URSCRIPT] = urscript_text(scenario, timed).encode("utf-8")
-        result.update({**files, SUMMARY: summary_json(summary).encode("utf-8")})
+        result.update({**files, SUMMARY: json_text(summary).encode("utf-8")})
     return timed, summary

@@ -53,11 +53,6 @@ from redres.viewer.parts import (
 )
 from redres.viewer.visuals import visual_parts
 
-_r = rounded
-_place = place
-_part = part
-_capsule = capsule_part
-
 
 # -- planar arms ---------------------------------------------------------------------------------
 def planar_frames(geo: RunGeometry) -> FloatArray:
@@ -83,21 +78,21 @@ def planar_parts(geo: RunGeometry) -> list[dict[str, Any]]:
     eye = np.eye(3)
     parts = []
     for link, length in enumerate(lengths, start=1):
-        local = _place(eye, np.array([length / 2, 0.0, 0.0]))
-        parts.append(_part("box", link, local, ROBOT, "robot", size=[length, width, width]))
-        joint = _place(eye, np.zeros(3))
+        local = place(eye, np.array([length / 2, 0.0, 0.0]))
+        parts.append(part("box", link, local, ROBOT, "robot", size=[length, width, width]))
+        joint = place(eye, np.zeros(3))
         parts.append(
-            _part("cylinder", link, joint, JOINT, "robot", radius=0.6 * width, height=1.3 * width)
+            part("cylinder", link, joint, JOINT, "robot", radius=0.6 * width, height=1.3 * width)
         )
-    base = _place(eye, np.zeros(3))
-    parts.append(_part("box", 0, base, JOINT, "robot", size=[2 * width, 2 * width, 1.2 * width]))
+    base = place(eye, np.zeros(3))
+    parts.append(part("box", 0, base, JOINT, "robot", size=[2 * width, 2 * width, 1.2 * width]))
     for link, fraction in geo.scenario.clearance.control_points:
         point = np.array([fraction * lengths[link - 1], 0.0, 0.0])
-        local = _place(eye, point)
-        parts.append(_part("sphere", link, local, CONTROL, "collision", radius=0.55 * width))
+        local = place(eye, point)
+        parts.append(part("sphere", link, local, CONTROL, "collision", radius=0.55 * width))
     for link in geo.scenario.clearance.links:  # a whole link kept d0 away: its segment
         a, b = np.zeros(3), np.array([lengths[link - 1], 0.0, 0.0])
-        parts.append(_capsule(link, a, b, 0.3 * width, color=COLLISION, group="collision"))
+        parts.append(capsule_part(link, a, b, 0.3 * width, color=COLLISION, group="collision"))
     height = 4.0 * width
     has_clearance = bool(geo.control_points.shape[1] or geo.scenario.clearance.links)
     for obstacle in geo.scenario.obstacles:
@@ -109,15 +104,15 @@ def planar_parts(geo: RunGeometry) -> list[dict[str, Any]]:
                 parts.append(_prism(outline(geo.d0), 1.02 * height, SHELL, "shell"))
             continue
         center = np.array([*obstacle.center, 0.0])
-        local = _place(eye, center)
+        local = place(eye, center)
         radius = obstacle.radius
         parts.append(
-            _part("cylinder", -1, local, OBSTACLE, "obstacle", radius=radius, height=height)
+            part("cylinder", -1, local, OBSTACLE, "obstacle", radius=radius, height=height)
         )
         if has_clearance and geo.d0 > 0:
             shell = radius + geo.d0
             parts.append(
-                _part("cylinder", -1, local, SHELL, "shell", radius=shell, height=1.02 * height)
+                part("cylinder", -1, local, SHELL, "shell", radius=shell, height=1.02 * height)
             )
     return parts
 
@@ -138,7 +133,7 @@ def _prism(outline: FloatArray, height: float, color: tuple[float, ...], group: 
         faces += [(i, j, m + j), (i, m + j, m + i)]
     for i in range(1, m - 1):
         faces += [(0, i + 1, i), (m, m + i, m + i + 1)]
-    local = list(_r(np.eye(4).reshape(-1)))
+    local = list(rounded(np.eye(4).reshape(-1)))
     return mesh_part(vertices, np.array(faces), -1, local, color, group)
 
 
@@ -178,7 +173,7 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]],
     rods += [(link + 1, starts[link], ends[link]) for link in range(starts.shape[0])]
     for frame, a, b in rods:
         if np.linalg.norm(b - a) > 1e-9:
-            parts.append(_capsule(frame, a, b, 0.8 * dot, color=JOINT, group="robot"))
+            parts.append(capsule_part(frame, a, b, 0.8 * dot, color=JOINT, group="robot"))
     # The URDF's own look where it has one; the capsules are then a translucent overlay.
     urdf_path = geo.scenario.robot.urdf_path  # type: ignore[attr-defined]
     visuals, missed = visual_parts(urdf_path, chain, ROBOT)
@@ -191,13 +186,13 @@ def spatial_parts(geo: RunGeometry, problem: Any) -> tuple[list[dict[str, Any]],
         frame, radius = int(links[k]), float(problem.capsule_radii[k])
         a, b = problem.capsule_starts[k], problem.capsule_ends[k]
         if radius <= 0.0:
-            local = _place(np.eye(3), a)
-            parts.append(_part("sphere", frame, local, CONTROL, "collision", radius=dot))
+            local = place(np.eye(3), a)
+            parts.append(part("sphere", frame, local, CONTROL, "collision", radius=dot))
         else:
-            parts.append(_capsule(frame, a, b, radius, color=capsule_color, group="collision"))
+            parts.append(capsule_part(frame, a, b, radius, color=capsule_color, group="collision"))
     for frame in range(geo.joints.shape[1] - 1):  # the joints, where the capsules meet
-        local = _place(np.eye(3), np.zeros(3))
-        parts.append(_part("sphere", frame, local, JOINT, "robot", radius=1.5 * dot))
+        local = place(np.eye(3), np.zeros(3))
+        parts.append(part("sphere", frame, local, JOINT, "robot", radius=1.5 * dot))
     collision = geo.scenario.clearance.collision  # type: ignore[attr-defined]
     if collision is not None:  # geometry = "collision": the URDF's own elements
         exact = geo.scenario.clearance.mesh_as == "mesh"  # type: ignore[attr-defined]
@@ -245,8 +240,8 @@ def run_entry(geo: RunGeometry, label: str) -> dict[str, Any]:
     return extra | {
         "label": label,
         "title": geo.title(),
-        "frames": _r(frames.reshape(frames.shape[0], frames.shape[1], 12)),
-        "tool": _r(tips),
+        "frames": rounded(frames.reshape(frames.shape[0], frames.shape[1], 12)),
+        "tool": rounded(tips),
         "clearance": clearance,
         "unmet": unmet,
         "poses": geo.n_solved,
@@ -271,7 +266,7 @@ def build_scene(runs: list[tuple[str, RunGeometry]]) -> dict[str, Any]:
         "d0": first.d0,
         "n_poses": first.scenario.n_poses,
         "parts": parts,
-        "desired": _r(desired),
+        "desired": rounded(desired),
         "runs": [run_entry(geo, name) for name, geo in runs],
         "clearance_kind": drawing.clearance_kind(first),
         "visuals_missed": missed,
