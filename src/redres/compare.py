@@ -18,7 +18,6 @@ import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,63 +29,12 @@ from redres.methods.registry import get_method, method_names
 from redres.results.atomic import write_text_atomic
 from redres.results.folder import RUN_FILES, ResultFolder
 from redres.results.json_text import json_text
+from redres.results.table import CompareRow
 from redres.results.table import format_table as format_table
 from redres.results.trajectory import read_trajectory
 from redres.runner import plan_scenario_run, run_scenario
 from redres.scenario.model import Scenario
 from redres.verify import verify_trajectory
-
-
-@dataclass(frozen=True)
-class CompareRow:
-    """One method's line of a comparison. Field names follow ``summary.json``.
-
-    Attributes:
-        method: method name.
-        success: every pose met, as the runner reports it, and the trajectory read back from
-            ``trajectory.csv`` accepted by the verifier.
-        status: the run's status (``success``, ``infeasible``, ``rejected``, ``interrupted``) or
-            ``error`` when the method raised.
-        poses_met: number of poses met.
-        poses: number of poses of the path.
-        total_displacement_l1: :math:`\\sum_i \\sum_j |\\Delta q_{ij}|` of the file's
-            trajectory [rad] (``None`` without a trajectory).
-        total_displacement_l2: :math:`\\sum_i \\|\\Delta q_i\\|_2` [rad].
-        max_position_error_m: largest per-axis position error, re-verified [m].
-        max_orientation_error_deg: largest orientation error, re-verified [deg].
-        min_clearance_m: smallest clearance, re-verified [m] (``None`` without obstacles).
-        function_evaluations: the method's evaluation count (its own unit; see each method).
-        wall_time_s: wall time of the solve [s].
-        verified: the file's trajectory passes the independent verification, complete.
-        uses_step_box: whether the method imposes (and is checked against) the per-step box.
-        reason: why the method failed (empty on success).
-        out_dir: the method's result folder.
-        lower_bound_l1: a proven least Σ|Δq| of any trajectory meeting the scenario [rad]
-            (``None``: the method computes none, :mod:`redres.bounds`).
-        gap: (total_displacement_l1 − lower_bound_l1) / total_displacement_l1.
-    """
-
-    method: str
-    success: bool
-    status: str
-    poses_met: int
-    poses: int
-    total_displacement_l1: float | None
-    total_displacement_l2: float | None
-    max_position_error_m: float | None
-    max_orientation_error_deg: float | None
-    min_clearance_m: float | None
-    function_evaluations: int | None
-    wall_time_s: float | None
-    verified: bool
-    uses_step_box: bool
-    reason: str
-    out_dir: str
-    lower_bound_l1: float | None = None
-    gap: float | None = None
-
-    def as_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
 
 
 def _finite(value: float) -> float | None:

@@ -1,48 +1,71 @@
 """The comparison and sweep tables as text: fixed width, fitted to a terminal on request.
 
-:func:`format_table` prints one row per :class:`~redres.compare.CompareRow` (errors and
-clearance in mm). Given a width [characters], it uses short headers and leaves out the
-columns of :data:`HIDE_ORDER` in turn until the table fits, with a line naming them, and wraps
-the failing rows' reasons: a 120-column terminal wrapped the 153-column table. The files
-(``compare.csv``, ``sweep.csv``) always keep every column.
+:func:`format_table` prints one row per :class:`CompareRow` (errors and clearance in mm).
+Given a width [characters], it uses short headers and leaves out the columns of
+:data:`HIDE_ORDER` in turn until the table fits, with a line naming them, and wraps the failing
+rows' reasons: a 120-column terminal wrapped the 153-column table. The files (``compare.csv``,
+``sweep.csv``) always keep every column.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import textwrap
 from collections.abc import Sequence
-from typing import Protocol
+from dataclasses import dataclass
+from typing import Any
 
 
-class TableRow(Protocol):
-    """What a row needs to be printed: the fields of :class:`~redres.compare.CompareRow`."""
+@dataclass(frozen=True)
+class CompareRow:
+    """One method's line of a comparison. Field names follow ``summary.json``.
 
-    @property
-    def method(self) -> str: ...
-    @property
-    def success(self) -> bool: ...
-    @property
-    def poses_met(self) -> int: ...
-    @property
-    def poses(self) -> int: ...
-    @property
-    def total_displacement_l1(self) -> float | None: ...
-    @property
-    def total_displacement_l2(self) -> float | None: ...
-    @property
-    def max_position_error_m(self) -> float | None: ...
-    @property
-    def max_orientation_error_deg(self) -> float | None: ...
-    @property
-    def min_clearance_m(self) -> float | None: ...
-    @property
-    def function_evaluations(self) -> int | None: ...
-    @property
-    def wall_time_s(self) -> float | None: ...
-    @property
-    def verified(self) -> bool: ...
-    @property
-    def reason(self) -> str: ...
+    Attributes:
+        method: method name.
+        success: every pose met, as the runner reports it, and the trajectory read back from
+            ``trajectory.csv`` accepted by the verifier.
+        status: the run's status (``success``, ``infeasible``, ``rejected``, ``interrupted``) or
+            ``error`` when the method raised.
+        poses_met: number of poses met.
+        poses: number of poses of the path.
+        total_displacement_l1: :math:`\\sum_i \\sum_j |\\Delta q_{ij}|` of the file's
+            trajectory [rad] (``None`` without a trajectory).
+        total_displacement_l2: :math:`\\sum_i \\|\\Delta q_i\\|_2` [rad].
+        max_position_error_m: largest per-axis position error, re-verified [m].
+        max_orientation_error_deg: largest orientation error, re-verified [deg].
+        min_clearance_m: smallest clearance, re-verified [m] (``None`` without obstacles).
+        function_evaluations: the method's evaluation count (its own unit; see each method).
+        wall_time_s: wall time of the solve [s].
+        verified: the file's trajectory passes the independent verification, complete.
+        uses_step_box: whether the method imposes (and is checked against) the per-step box.
+        reason: why the method failed (empty on success).
+        out_dir: the method's result folder.
+        lower_bound_l1: a proven least Σ|Δq| of any trajectory meeting the scenario [rad]
+            (``None``: the method computes none, :mod:`redres.bounds`).
+        gap: (total_displacement_l1 − lower_bound_l1) / total_displacement_l1.
+    """
+
+    method: str
+    success: bool
+    status: str
+    poses_met: int
+    poses: int
+    total_displacement_l1: float | None
+    total_displacement_l2: float | None
+    max_position_error_m: float | None
+    max_orientation_error_deg: float | None
+    min_clearance_m: float | None
+    function_evaluations: int | None
+    wall_time_s: float | None
+    verified: bool
+    uses_step_box: bool
+    reason: str
+    out_dir: str
+    lower_bound_l1: float | None = None
+    gap: float | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
 
 
 def _fmt(value: float | int | None, spec: str, scale: float | None = None) -> str:
@@ -81,7 +104,7 @@ SHORT_HEADERS = {
 """Headers of a table that must fit a width: the same figures, shorter names."""
 
 
-def _table_cells(name: str, r: TableRow) -> dict[str, str]:
+def _table_cells(name: str, r: CompareRow) -> dict[str, str]:
     return {
         "": name,
         "ok": "yes" if r.success else "NO",
@@ -94,8 +117,7 @@ def _table_cells(name: str, r: TableRow) -> dict[str, str]:
         "evaluations": _fmt(r.function_evaluations, ","),
         "time [s]": _fmt(r.wall_time_s, ".2f"),
         "verified": "yes" if r.verified else "no",
-        # (total - proven bound) / total; a sweep's rows carry none
-        "gap [%]": _fmt(getattr(r, "gap", None), ".1f", 100.0),
+        "gap [%]": _fmt(r.gap, ".1f", 100.0),  # (total - proven bound) / total
     }
 
 
@@ -111,7 +133,7 @@ def _render(table: list[list[str]]) -> list[str]:
 
 
 def format_table(
-    rows: Sequence[TableRow],
+    rows: Sequence[CompareRow],
     labels: Sequence[str] | None = None,
     label_header: str = "method",
     width: int | None = None,
