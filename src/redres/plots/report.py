@@ -224,9 +224,7 @@ def comparison_table(folder: Path) -> str:
     rows = [_relative_folder(row, folder) for row in _comparison_rows(folder)]
     if not rows:
         return '<p class="note">No compare.json or compare.csv in this folder.</p>'
-    columns: list[str] = []
-    for row in rows:
-        columns.extend(k for k in row if k not in columns)
+    columns = list(dict.fromkeys(key for row in rows for key in row))  # in order of appearance
     usual = all(row.get("out_dir") == f"{row.get('method')}/" for row in rows)
     columns = [
         c

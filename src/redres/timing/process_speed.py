@@ -345,18 +345,15 @@ def hold_tool_speed_on_seam(
     parts.append(core)
     if last < len(rows) - 1:
         parts.append(time_parametrize(np.vstack([core.q[-1:], rows[last + 1 :]]), spec, limits))
-    time: list[FloatArray] = []
-    q: list[FloatArray] = []
-    dq: list[FloatArray] = []
-    ddq: list[FloatArray] = []
+    samples: list[tuple[FloatArray, ...]] = []  # (time, q, dq, ddq) of each part
     pose_times: list[FloatArray] = []
     start = 0.0
     for k, part in enumerate(parts):
-        for store, values in zip((time, q, dq, ddq), _shifted(part, start, k > 0), strict=True):
-            store.append(values)
+        samples.append(_shifted(part, start, k > 0))
         own = part.pose_times[1:] if k > 0 else part.pose_times  # row 0 is the last part's
         pose_times.append(own + start)
         start += part.duration_s
+    time, q, dq, ddq = (np.concatenate(column) for column in zip(*samples, strict=True))
     details = {
         **core.details,
         "approach_s": approach.duration_s if approach is not None else 0.0,
@@ -364,14 +361,5 @@ def hold_tool_speed_on_seam(
         "seam_poses": [first, last],
     }
     return TimedTrajectory(
-        np.concatenate(time),
-        np.concatenate(q),
-        np.concatenate(dq),
-        np.concatenate(ddq),
-        np.concatenate(pose_times),
-        start,
-        start,
-        1.0,
-        core.interpolation,
-        details,
+        time, q, dq, ddq, np.concatenate(pose_times), start, start, 1.0, core.interpolation, details
     )

@@ -32,12 +32,10 @@ DIGITS = 5
 
 def _resolve(filename: str, urdf_dir: Path) -> Path | None:
     """The file a URDF mesh ``filename`` names, or ``None`` if none is found."""
-    if filename.startswith("file://"):
-        filename = filename[len("file://") :]
+    filename = filename.removeprefix("file://")
     candidates: list[Path] = []
     if filename.startswith("package://"):
-        rest = filename[len("package://") :]
-        package, _, inner = rest.partition("/")
+        package, _, inner = filename.removeprefix("package://").partition("/")
         for folder in (urdf_dir, *urdf_dir.parents):
             candidates += [folder / inner, folder / package / inner]
     else:
