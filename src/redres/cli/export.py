@@ -27,7 +27,8 @@ def register(sub: Any) -> None:
 def cmd_export(args: argparse.Namespace) -> int:
     from redres.results.folder import ResultFolder
     from redres.timing.files import read_timed_csv
-    from redres.timing.urscript import FILE_NAME, urscript_program
+    from redres.timing.run import urscript_text
+    from redres.timing.urscript import FILE_NAME
 
     folder: Path = args.folder
     result = ResultFolder(folder)
@@ -43,16 +44,8 @@ def cmd_export(args: argparse.Namespace) -> int:
             raise RedresError(f"{folder / 'scenario.toml'}: timing: no [timing] table")
         names, table = read_timed_csv(timed_csv)
         n = len(names)
-        text = urscript_program(
-            scenario.name,
-            names,
-            table[:, 0],
-            table[:, 1 : 1 + n],
-            table[:, 1 + n : 1 + 2 * n],
-            scenario.timing.sample_period,
-            scenario.timing.max_joint_velocity,
-            scenario.timing.max_joint_acceleration,
-        )
+        time, q, dq = table[:, 0], table[:, 1 : 1 + n], table[:, 1 + n : 1 + 2 * n]
+        text = urscript_text(scenario, time, q, dq, names)
         result.update({FILE_NAME: text.encode("utf-8")})
     print(f"{folder}: wrote {FILE_NAME} ({text.count('servoj(')} servoj targets)")
     return EXIT_OK

@@ -109,6 +109,6 @@ def time_result_folder(folder: Path) -> tuple[TimedTrajectory, dict[str, Any]]:
         files = timed_files(names, timed.time, timed.q, timed.dq, timed.ddq)
         if scenario.timing.urscript or (folder / URSCRIPT).is_file():
             # a program from an earlier timing must never stay beside new timed files
-            files[URSCRIPT] = urscript_text(scenario, timed).encode("utf-8")
+            files[URSCRIPT] = urscript_text(scenario, timed.time, timed.q, timed.dq).encode("utf-8")
         result.update({**files, SUMMARY: json_text(summary).encode("utf-8")})
     return timed, summary

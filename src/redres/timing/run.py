@@ -120,8 +120,16 @@ def timing_summary(spec: TimingSpec, timed: TimedTrajectory) -> dict[str, Any]:
     }
 
 
-def urscript_text(scenario: Scenario, timed: TimedTrajectory) -> str:
-    """``trajectory.script`` of ``timed`` (:mod:`redres.timing.urscript`)."""
+def urscript_text(
+    scenario: Scenario,
+    time: FloatArray,
+    q: FloatArray,
+    dq: FloatArray,
+    names: list[str] | None = None,
+) -> str:
+    """``trajectory.script`` (:mod:`redres.timing.urscript`) of the timed samples ``time`` [s],
+    ``q`` [rad] and ``dq`` [rad/s] under the scenario's ``[timing]``; ``names``: the joints'
+    (default :func:`joint_names`)."""
     from redres.timing.urscript import urscript_program
 
     spec = scenario.timing
@@ -129,10 +137,10 @@ def urscript_text(scenario: Scenario, timed: TimedTrajectory) -> str:
         raise RedresError(f"{scenario.source}: timing: no [timing] table in the scenario")
     return urscript_program(
         scenario.name,
-        joint_names(scenario),
-        timed.time,
-        timed.q,
-        timed.dq,
+        joint_names(scenario) if names is None else names,
+        time,
+        q,
+        dq,
         spec.sample_period,
         spec.max_joint_velocity,
         spec.max_joint_acceleration,
@@ -164,7 +172,9 @@ def finish_timing(run: Run) -> tuple[Run, dict[str, bytes]]:
                 if run.scenario.timing.urscript:
                     from redres.timing.urscript import FILE_NAME
 
-                    files[FILE_NAME] = urscript_text(run.scenario, timed).encode("utf-8")
+                    files[FILE_NAME] = urscript_text(
+                        run.scenario, timed.time, timed.q, timed.dq
+                    ).encode("utf-8")
                 summary.update(timing_summary(run.scenario.timing, timed))
         else:
             reason = "not timed: the run did not meet every pose"

@@ -52,9 +52,7 @@ def viewer_html(
     from redres.results.folders import folder_kind
 
     path = Path(folder)
-    if geo is not None:
-        runs = [(geo.method or "run", geo)]
-    elif folder_kind(path) == "compare":
+    if geo is None and folder_kind(path) == "compare":
         from redres.plots.compare_plot import method_folders
 
         runs = [
@@ -62,7 +60,7 @@ def viewer_html(
             for f in method_folders(path)
         ]
     else:
-        geo = load_geometry(path)
+        geo = load_geometry(path) if geo is None else geo
         runs = [(geo.method or "run", geo)]
     scene = build_scene(runs)
     page = viewer_page(scene)
