@@ -16,10 +16,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from redres.plots import style
-from redres.plots.backend import new_figure, png_bytes
+from redres.plots.backend import new_figure, png_bytes, write_picture
 from redres.plots.data import TIGHT_MARGIN_M, RunGeometry, drawn_poses, every_kth_label
 from redres.plots.scene import draw_scene
-from redres.results.atomic import write_bytes_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -171,6 +170,4 @@ def _draw_arm(
 
 def write_arm_plot(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
     """Write ``arm.png`` into ``folder``; returns its path."""
-    target = Path(folder) / "arm.png"
-    write_bytes_atomic(target, png_bytes(arm_figure(geo)))
-    return target
+    return write_picture(folder, "arm.png", png_bytes(arm_figure(geo)))

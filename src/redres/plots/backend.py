@@ -9,10 +9,13 @@ matplotlib and Pillow version).
 from __future__ import annotations
 
 import io
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from redres.errors import MissingExtraError
+from redres.results.atomic import write_bytes_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -65,6 +68,13 @@ def png_bytes(figure: Figure) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=figure.dpi, metadata={"Software": None})
     return buffer.getvalue()
+
+
+def write_picture(folder: str | os.PathLike[str], name: str, data: bytes) -> Path:
+    """Write the picture ``data`` as ``folder/name``, atomically; returns its path."""
+    target = Path(folder) / name
+    write_bytes_atomic(target, data)
+    return target
 
 
 def pixel_mapper(figure: Figure, ax: Any) -> Callable[[Any], Any]:

@@ -19,9 +19,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from redres.plots import style
-from redres.plots.backend import integer_ticks, new_figure, png_bytes
+from redres.plots.backend import integer_ticks, new_figure, png_bytes, write_picture
 from redres.plots.data import TIGHT_MARGIN_M, RunGeometry, runs_of
-from redres.results.atomic import write_bytes_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -218,6 +217,4 @@ def _other_lines(axis: Any, geo: RunGeometry, poses: np.ndarray, finite: np.ndar
 
 def write_clearance_plot(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
     """Write ``clearance.png`` into ``folder``; returns its path."""
-    target = Path(folder) / "clearance.png"
-    write_bytes_atomic(target, png_bytes(clearance_figure(geo)))
-    return target
+    return write_picture(folder, "clearance.png", png_bytes(clearance_figure(geo)))

@@ -17,9 +17,8 @@ import numpy as np
 
 from redres.errors import RedresError
 from redres.plots import style
-from redres.plots.backend import integer_ticks, new_figure, png_bytes
+from redres.plots.backend import integer_ticks, new_figure, png_bytes, write_picture
 from redres.plots.data import RunGeometry, load_geometry
-from redres.results.atomic import write_bytes_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -145,6 +144,4 @@ def write_compare_plot(compare_dir: Path, methods: list[str] | None = None) -> P
     folders = method_folders(compare_dir, methods)
     # The folder name is the comparison's key (``DIR/<method>/``), so it labels the lines.
     runs = [dataclasses.replace(load_geometry(folder), method=folder.name) for folder in folders]
-    target = Path(compare_dir) / "compare.png"
-    write_bytes_atomic(target, png_bytes(compare_figure(runs)))
-    return target
+    return write_picture(compare_dir, "compare.png", png_bytes(compare_figure(runs)))

@@ -18,9 +18,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from redres.plots import style
-from redres.plots.backend import integer_ticks, new_figure, png_bytes
+from redres.plots.backend import integer_ticks, new_figure, png_bytes, write_picture
 from redres.plots.data import RunGeometry
-from redres.results.atomic import write_bytes_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -136,6 +135,4 @@ def box_lines(bounds: Sequence[float]) -> list[tuple[list[int], float]]:
 
 def write_joints_plot(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
     """Write ``joints.png`` into ``folder``; returns its path."""
-    target = Path(folder) / "joints.png"
-    write_bytes_atomic(target, png_bytes(joints_figure(geo)))
-    return target
+    return write_picture(folder, "joints.png", png_bytes(joints_figure(geo)))

@@ -18,10 +18,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from redres.plots import style
-from redres.plots.backend import new_figure, require_pillow
+from redres.plots.backend import new_figure, require_pillow, write_picture
 from redres.plots.data import RunGeometry
 from redres.plots.scene import draw_scene
-from redres.results.atomic import write_bytes_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -124,6 +123,4 @@ def encode_gif(frames: list[Any]) -> bytes:
 
 def write_motion_gif(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
     """Write ``motion.gif`` into ``folder``; returns its path."""
-    target = Path(folder) / "motion.gif"
-    write_bytes_atomic(target, motion_gif_bytes(geo))
-    return target
+    return write_picture(folder, "motion.gif", motion_gif_bytes(geo))

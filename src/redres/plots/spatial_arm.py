@@ -22,10 +22,9 @@ import numpy as np
 
 from redres.core.robot import FloatArray
 from redres.plots import style
-from redres.plots.backend import new_figure, png_bytes, require_pillow
+from redres.plots.backend import new_figure, png_bytes, require_pillow, write_picture
 from redres.plots.data import RunGeometry, drawn_poses, every_kth_label
 from redres.plots.motion import MAX_FRAMES, encode_gif, frame_poses, render_frame
-from redres.results.atomic import write_bytes_atomic
 from redres.spatial.obstacles import BoxObstacle, CapsuleObstacle, Obstacle, SphereObstacle
 from redres.spatial.scenario import SpatialScenario
 from redres.spatial.shapes.halfspace import HalfspaceObstacle
@@ -127,9 +126,7 @@ def _draw_obstacles(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
         if isinstance(obstacle, SphereObstacle):
             xyz = np.array(obstacle.center) + obstacle.radius * sphere
             ax.plot_surface(
-                xyz[..., 0],
-                xyz[..., 1],
-                xyz[..., 2],
+                *np.moveaxis(xyz, -1, 0),  # its x, y and z grids
                 color=style.OBSTACLE_FILL,
                 edgecolor=style.OBSTACLE_EDGE,
                 linewidth=0.3,
@@ -140,9 +137,7 @@ def _draw_obstacles(ax: Any, geo: RunGeometry) -> list[tuple[Any, str]]:
             if geo.d0 > 0:  # the d0 shell: a capsule touching it is exactly d0 away
                 shell = np.array(obstacle.center) + (obstacle.radius + geo.d0) * sphere
                 ax.plot_wireframe(
-                    shell[..., 0],
-                    shell[..., 1],
-                    shell[..., 2],
+                    *np.moveaxis(shell, -1, 0),  # its x, y and z grids
                     color=style.RING,
                     linewidth=0.5,
                     alpha=0.6,
@@ -289,9 +284,7 @@ def _draw_capsules(
         xyz = _tube(a, b, float(radius), *((10, 3) if coarse else (14, 5)))
         artists.append(
             ax.plot_surface(
-                xyz[..., 0],
-                xyz[..., 1],
-                xyz[..., 2],
+                *np.moveaxis(xyz, -1, 0),  # its x, y and z grids
                 color=color,
                 alpha=alpha,
                 linewidth=0,
@@ -456,13 +449,9 @@ def spatial_motion_gif_bytes(geo: RunGeometry, max_frames: int = MAX_FRAMES) -> 
 
 def write_spatial_arm_plot(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
     """Write ``arm.png`` (3-D) into ``folder``; returns its path."""
-    target = Path(folder) / "arm.png"
-    write_bytes_atomic(target, png_bytes(spatial_arm_figure(geo)))
-    return target
+    return write_picture(folder, "arm.png", png_bytes(spatial_arm_figure(geo)))
 
 
 def write_spatial_motion_gif(geo: RunGeometry, folder: str | os.PathLike[str]) -> Path:
     """Write ``motion.gif`` (3-D) into ``folder``; returns its path."""
-    target = Path(folder) / "motion.gif"
-    write_bytes_atomic(target, spatial_motion_gif_bytes(geo))
-    return target
+    return write_picture(folder, "motion.gif", spatial_motion_gif_bytes(geo))

@@ -18,8 +18,7 @@ from typing import TYPE_CHECKING, Any
 from redres.errors import RedresError
 from redres.methods.options import toml_value
 from redres.plots import style
-from redres.plots.backend import new_figure, png_bytes
-from redres.results.atomic import write_bytes_atomic
+from redres.plots.backend import new_figure, png_bytes, write_picture
 from redres.results.folder import ResultFolder
 from redres.scenario.file import load_scenario
 
@@ -137,6 +136,4 @@ def sweep_figure(table: SweepTable) -> Figure:
 
 def write_sweep_plot(folder: str | os.PathLike[str]) -> Path:
     """Write ``sweep.png`` into the sweep folder ``folder`` from its ``sweep.json``."""
-    target = Path(folder) / "sweep.png"
-    write_bytes_atomic(target, png_bytes(sweep_figure(load_sweep(folder))))
-    return target
+    return write_picture(folder, "sweep.png", png_bytes(sweep_figure(load_sweep(folder))))
