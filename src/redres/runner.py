@@ -283,5 +283,4 @@ def _solve_and_write(
 
 def load_result_dir(folder: str | os.PathLike[str]) -> tuple[Scenario, Any, dict[str, Any]]:
     """Read back a result folder: its scenario, trajectory ``(k + 1, n)`` and summary."""
-    scenario, trajectory, summary = ResultFolder(folder).read(need_summary=True)
-    return scenario, trajectory, summary
+    return ResultFolder(folder).read(need_summary=True)
