@@ -27,34 +27,25 @@ def register(sub: Any) -> None:
 def cmd_export(args: argparse.Namespace) -> int:
     from redres.results.folder import ResultFolder
     from redres.timing.files import read_timed_csv
-    from redres.timing.urscript import FILE_NAME, urscript_program
+    from redres.timing.run import urscript_text
+    from redres.timing.urscript import FILE_NAME
 
     folder: Path = args.folder
-    for name in ("scenario.toml", "trajectory.csv", "summary.json"):
-        if not (folder / name).is_file():
-            raise RedresError(f"{folder}: not a result folder (no {name})")
+    result = ResultFolder(folder)
+    result.check_files()
     timed_csv = folder / "trajectory_timed.csv"
     if not timed_csv.is_file():
         raise RedresError(
             f"{folder}: no trajectory_timed.csv (add [timing] to scenario.toml, then redres time)"
         )
-    result = ResultFolder(folder)
     with result.locked(new_run=False):  # written as the folder's own entry, as a run writes it
         scenario, _, _ = result.read(need_summary=True)
         if scenario.timing is None:
             raise RedresError(f"{folder / 'scenario.toml'}: timing: no [timing] table")
         names, table = read_timed_csv(timed_csv)
         n = len(names)
-        text = urscript_program(
-            scenario.name,
-            names,
-            table[:, 0],
-            table[:, 1 : 1 + n],
-            table[:, 1 + n : 1 + 2 * n],
-            scenario.timing.sample_period,
-            scenario.timing.max_joint_velocity,
-            scenario.timing.max_joint_acceleration,
-        )
+        time, q, dq = table[:, 0], table[:, 1 : 1 + n], table[:, 1 + n : 1 + 2 * n]
+        text = urscript_text(scenario, time, q, dq, names)
         result.update({FILE_NAME: text.encode("utf-8")})
     print(f"{folder}: wrote {FILE_NAME} ({text.count('servoj(')} servoj targets)")
     return EXIT_OK

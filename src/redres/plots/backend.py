@@ -9,10 +9,13 @@ matplotlib and Pillow version).
 from __future__ import annotations
 
 import io
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from redres.errors import MissingExtraError
+from redres.results.atomic import write_bytes_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -67,6 +70,13 @@ def png_bytes(figure: Figure) -> bytes:
     return buffer.getvalue()
 
 
+def write_picture(folder: str | os.PathLike[str], name: str, data: bytes) -> Path:
+    """Write the picture ``data`` as ``folder/name``, atomically; returns its path."""
+    target = Path(folder) / name
+    write_bytes_atomic(target, data)
+    return target
+
+
 def pixel_mapper(figure: Figure, ax: Any) -> Callable[[Any], Any]:
     """A function mapping data points ``(..., 2)`` to pixels ``(..., 2)`` of :func:`png_bytes`.
 
@@ -86,9 +96,3 @@ def pixel_mapper(figure: Figure, ax: Any) -> Callable[[Any], Any]:
         return flat.reshape(array.shape)
 
     return to_pixel
-
-
-def data_to_pixel(figure: Figure, ax: Any, x: float, y: float) -> tuple[int, int]:
-    """Integer pixel ``(column, row)`` of one data point ``(x, y)`` (see :func:`pixel_mapper`)."""
-    column, row = pixel_mapper(figure, ax)((x, y))
-    return int(round(column)), int(round(row))

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -24,8 +23,6 @@ if TYPE_CHECKING:
     from redres.runner import Run
     from redres.scenario.timing_spec import TimingSpec
     from redres.timing.parametrize import TimedTrajectory
-
-TIMED_FILES = ("trajectory_timed.csv", "trajectory.json")
 
 
 def joint_names(scenario: Scenario) -> list[str]:
@@ -123,8 +120,16 @@ def timing_summary(spec: TimingSpec, timed: TimedTrajectory) -> dict[str, Any]:
     }
 
 
-def urscript_text(scenario: Scenario, timed: TimedTrajectory) -> str:
-    """``trajectory.script`` of ``timed`` (:mod:`redres.timing.urscript`)."""
+def urscript_text(
+    scenario: Scenario,
+    time: FloatArray,
+    q: FloatArray,
+    dq: FloatArray,
+    names: list[str] | None = None,
+) -> str:
+    """``trajectory.script`` (:mod:`redres.timing.urscript`) of the timed samples ``time`` [s],
+    ``q`` [rad] and ``dq`` [rad/s] under the scenario's ``[timing]``; ``names``: the joints'
+    (default :func:`joint_names`)."""
     from redres.timing.urscript import urscript_program
 
     spec = scenario.timing
@@ -132,26 +137,14 @@ def urscript_text(scenario: Scenario, timed: TimedTrajectory) -> str:
         raise RedresError(f"{scenario.source}: timing: no [timing] table in the scenario")
     return urscript_program(
         scenario.name,
-        joint_names(scenario),
-        timed.time,
-        timed.q,
-        timed.dq,
+        joint_names(scenario) if names is None else names,
+        time,
+        q,
+        dq,
         spec.sample_period,
         spec.max_joint_velocity,
         spec.max_joint_acceleration,
     )
-
-
-def write_timing(folder: Path, scenario: Scenario, timed: TimedTrajectory) -> None:
-    """``trajectory_timed.csv``, ``trajectory.json`` (and with ``[export] urscript``,
-    ``trajectory.script``) of ``timed`` into ``folder``."""
-    from redres.results.atomic import write_text_atomic
-    from redres.timing.files import write_timed_files
-    from redres.timing.urscript import FILE_NAME
-
-    write_timed_files(folder, joint_names(scenario), timed.time, timed.q, timed.dq, timed.ddq)
-    if scenario.timing is not None and scenario.timing.urscript:
-        write_text_atomic(folder / FILE_NAME, urscript_text(scenario, timed))
 
 
 def finish_timing(run: Run) -> tuple[Run, dict[str, bytes]]:
@@ -179,7 +172,9 @@ def finish_timing(run: Run) -> tuple[Run, dict[str, bytes]]:
                 if run.scenario.timing.urscript:
                     from redres.timing.urscript import FILE_NAME
 
-                    files[FILE_NAME] = urscript_text(run.scenario, timed).encode("utf-8")
+                    files[FILE_NAME] = urscript_text(
+                        run.scenario, timed.time, timed.q, timed.dq
+                    ).encode("utf-8")
                 summary.update(timing_summary(run.scenario.timing, timed))
         else:
             reason = "not timed: the run did not meet every pose"
