@@ -159,10 +159,7 @@ class PlanarProblem(Problem):
             return values, np.zeros((0, n))
         rows = []
         if self.control_points.shape[0]:
-            points = robot.control_points(q, self.control_points)
-            jac = robot.control_point_jacobian(q, self.control_points)
-            unit = np.stack([o.point_gradient(points) for o in self.obstacles], axis=1)
-            rows.append(np.einsum("kod,kdn->kon", unit, jac).reshape(-1, n))
+            rows.append(self._point_rows(q))
         if self.clearance_links:
             start, end = self._link_ends(q)
             links = np.array(self.clearance_links)
@@ -177,6 +174,30 @@ class PlanarProblem(Problem):
             )
             rows.append(np.einsum("lod,lodn->lon", unit, jac).reshape(-1, n))
         return values, np.concatenate(rows, axis=0)
+
+    def clearance_jacobians(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`clearance_jacobian` of configurations ``(N, n)``: clearances ``(N, c)`` [m]
+        and Jacobians ``(N, c, n)`` [m/rad], the same numbers; control points in one
+        vectorised pass (a clearance link's nearest fraction differs per configuration, so
+        with links each configuration is done alone)."""
+        q = np.asarray(q, dtype=float)
+        n = self.robot.n_joints
+        if self.clearance_links or not self.obstacles or not self.control_points.shape[0]:
+            pairs = [self.clearance_jacobian(row) for row in q]
+            values = np.array([v for v, _ in pairs], dtype=float).reshape(q.shape[0], -1)
+            grads = np.array([g for _, g in pairs], dtype=float).reshape(q.shape[0], -1, n)
+            return values, grads
+        return self.clearances(q), self._point_rows(q)
+
+    def _point_rows(self, q: FloatArray) -> FloatArray:
+        r"""The control points' clearance Jacobian rows ``(..., k o, n)`` of ``q`` ``(..., n)``:
+        :math:`\nabla_p \rho^\top J_p` per point and obstacle, point-major."""
+        robot = self.robot
+        points = robot.control_points(q, self.control_points)  # (..., k, 2)
+        jac = robot.control_point_jacobian(q, self.control_points)  # (..., k, 2, n)
+        unit = np.stack([o.point_gradient(points) for o in self.obstacles], axis=-2)
+        rows = np.einsum("...kod,...kdn->...kon", unit, jac)
+        return rows.reshape(np.shape(q)[:-1] + (-1, robot.n_joints))
 
     def constraints(self, q: FloatArray, target: FloatArray) -> FloatArray:
         """Nonlinear constraints ``c(q) <= 0``, shape ``(..., 3 + c)`` (module docstring)."""

@@ -22,9 +22,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from redres.core.angles import wrap_to_pi
 from redres.core.problem import Problem
 from redres.core.robot import FloatArray
+from redres.planar.problem import PlanarProblem
+from redres.planar.robot import PlanarRobot
 from redres.solvers.baselines.gradients import clearance_jacobian, task_error, task_jacobian
+from redres.solvers.refine.slp import stack_rows
 
 
 def fibonacci_directions(count: int) -> FloatArray:
@@ -74,6 +78,38 @@ class PlanarPoseModel:
             a.append(-grad)
             b.append(np.maximum(values - problem.min_distance - CLEARANCE_MARGIN, 0.0))
         return np.vstack(a), np.concatenate(b)
+
+    def all_rows(self, path: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`rows` of every pose of ``path`` ``(N, n)`` at once, the same numbers: ``A``
+        ``(N, m, n)`` and ``b`` ``(N, m)``; vectorised over the poses for a planar arm (a
+        pose's rows cost tens of NumPy calls, and an LP needs every pose's)."""
+        problem = self.problem
+        robot = problem.robot
+        if not isinstance(problem, PlanarProblem) or not isinstance(robot, PlanarRobot):
+            return stack_rows([self.rows(i, q) for i, q in enumerate(path)])
+        path = np.asarray(path, dtype=float)
+        # task_residual per pose: x_d - f(q), the angle wrapped to [-pi, pi).
+        diff = problem.targets[: path.shape[0]] - robot.end_effector_pose(path)
+        e = np.concatenate([diff[:, :2], wrap_to_pi(diff[:, 2:])], axis=-1)
+        jac = robot.jacobian(path)
+        tol = np.asarray(problem.tolerance, dtype=float)
+        a = [-jac, jac]
+        b = [np.maximum(tol - e, 0.0), np.maximum(tol + e, 0.0)]
+        values, grad = problem.clearance_jacobians(path)
+        if values.shape[-1]:
+            a.append(-grad)
+            b.append(np.maximum(values - problem.min_distance - CLEARANCE_MARGIN, 0.0))
+        return np.concatenate(a, axis=1), np.concatenate(b, axis=1)
+
+    def all_feasible(self, path: FloatArray) -> np.ndarray:
+        """:meth:`feasible` of every pose of ``path`` ``(N, n)`` ``(N,)``, vectorised."""
+        problem = self.problem
+        if not isinstance(problem, PlanarProblem):
+            return np.array([self.feasible(i, q) for i, q in enumerate(path)], dtype=bool)
+        path = np.asarray(path, dtype=float)
+        constraints = problem.constraints(path, problem.targets[: path.shape[0]])
+        inside = np.all((path >= self.lower) & (path <= self.upper), axis=-1)
+        return np.asarray(np.all(constraints <= 0.0, axis=-1) & inside)
 
     def residual(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Task residual and its Jacobian (r(q + δ) ≈ r - Jδ)."""

@@ -22,7 +22,7 @@ start and never infeasible; a start that is not feasible is returned unchanged.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 from scipy import sparse
@@ -47,7 +47,14 @@ _WINDOW = 4
 
 
 class PoseModel(Protocol):
-    """What the refinement needs of each pose of a problem."""
+    """What the refinement needs of each pose of a problem.
+
+    A model may also have ``all_rows(path)`` (every pose's :meth:`rows`, ``(N, m, n)`` and
+    ``(N, m)``, rows ``0 δ <= ∞`` padding the shorter) and ``all_feasible(path)`` (every
+    pose's :meth:`feasible`, ``(N,)``), the same answers computed for the whole path at once
+    (:class:`~redres.solvers.refine.models.PlanarPoseModel`); else the poses are asked one by
+    one.
+    """
 
     def rows(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``(A, b)``: :math:`A\\delta \\le b` models pose ``index`` (0-based) at q + δ."""
@@ -106,7 +113,7 @@ def refine_path(
     total = path_total(start, path, norm)
     if norm not in (1, "inf"):
         return Refinement(path, total, total, 0, 0, "2-norm: no linear model, not refined")
-    if not all(model.feasible(i, path[i]) for i in range(n_poses)) or not _box_ok(start, path, box):
+    if not np.all(_all_feasible(model, path)) or not _box_ok(start, path, box):
         return Refinement(path, total, total, 0, 0, "start not feasible: returned unchanged")
     motion = joint_step_operator(n_poses, n)
 
@@ -123,6 +130,35 @@ def refine_path(
     return Refinement(end.state, total, end.total, end.programs, end.accepted, end.message)
 
 
+def _all_rows(model: PoseModel, path: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Every pose's rows (the model's ``all_rows`` if it has one; :class:`PoseModel`)."""
+    batched = getattr(model, "all_rows", None)
+    if batched is not None:
+        return cast(tuple[FloatArray, FloatArray], batched(path))
+    return stack_rows([model.rows(i, q) for i, q in enumerate(path)])
+
+
+def _all_feasible(model: PoseModel, path: FloatArray) -> np.ndarray:
+    """Every pose's feasibility (the model's ``all_feasible`` if it has one)."""
+    batched = getattr(model, "all_feasible", None)
+    if batched is not None:
+        return np.asarray(batched(path), dtype=bool)
+    return np.array([model.feasible(i, q) for i, q in enumerate(path)], dtype=bool)
+
+
+def stack_rows(rows: list[tuple[FloatArray, FloatArray]]) -> tuple[FloatArray, FloatArray]:
+    """Per-pose ``(A_i, b_i)`` as ``(N, m, n)`` and ``(N, m)``, m the most rows of a pose;
+    a pose with fewer is padded with rows ``0 δ <= ∞``, which the LP drops as always held."""
+    m = max(a.shape[0] for a, _ in rows)
+    n = rows[0][0].shape[1]
+    a_all = np.zeros((len(rows), m, n))
+    b_all = np.full((len(rows), m), np.inf)
+    for i, (a, b) in enumerate(rows):
+        a_all[i, : a.shape[0]] = a
+        b_all[i, : b.shape[0]] = b
+    return a_all, b_all
+
+
 def _box_ok(start: FloatArray, path: FloatArray, box: FloatArray | None) -> bool:
     if box is None:
         return True
@@ -134,13 +170,15 @@ def _feasible_move(model: PoseModel, path: FloatArray, delta: FloatArray) -> Flo
     """``path + delta``; a pose that fails its true constraints tries the second-order
     correction, then halves its own move."""
     out = path.copy()
+    moved = path + delta
+    whole = _all_feasible(model, moved)  # the first try of every pose, in one call
     for i in range(path.shape[0]):
         d = delta[i]
-        for _ in range(_HALVINGS + 1):
+        for attempt in range(_HALVINGS + 1):
             if not np.any(d):
                 break
-            if model.feasible(i, path[i] + d):
-                out[i] = path[i] + d
+            if whole[i] if attempt == 0 else model.feasible(i, path[i] + d):
+                out[i] = moved[i] if attempt == 0 else path[i] + d
                 break
             corrected = model.correct(i, path[i], d)
             if model.feasible(i, corrected):
@@ -164,18 +202,14 @@ def _solve_model(
     """The LP of the module docstring: the move ``(N, n)`` and the model's total."""
     n_poses, n = path.shape
     steps = np.diff(np.vstack([start, path]), axis=0).reshape(-1)  # D, (N*n,)
-    pose_a, pose_b = [], []
-    for i in range(n_poses):
-        a, b = model.rows(i, path[i])
-        # A row with b > ||a||_1 * radius holds for every move in the trust box: drop it.
-        keep = b <= np.sum(np.abs(a), axis=1) * radius
-        pose_a.append(a[keep])
-        pose_b.append(b[keep])
+    a, b = _all_rows(model, path)
+    # A row with b > ||a||_1 * radius holds for every move in the trust box: drop it.
+    keep = b <= np.sum(np.abs(a), axis=2) * radius
     flat = path.reshape(-1)
     lo = np.maximum(-radius, np.tile(lower, n_poses) - flat)
     hi = np.minimum(radius, np.tile(upper, n_poses) - flat)
     lo, hi = np.minimum(lo, 0.0), np.maximum(hi, 0.0)
-    rows = [(_pose_rows(pose_a, pose_b, n, n_poses * n), np.concatenate(pose_b))]
+    rows = [(_pose_rows(a, keep), b[keep])]
     # Interior point (with HiGHS's crossover to a vertex), presolve off: on ur5-seam's first LP
     # (12,661 rows, 1,080 columns) 0.87 s against 1.7-2.7 s for the simplex variants.
     found = solve_step_lp(motion, steps, (n_poses, n), norm, box, rows, lo, hi, interior_point=True)
@@ -184,17 +218,13 @@ def _solve_model(
     return found[0].reshape(n_poses, n), found[1]
 
 
-def _pose_rows(pose_a: list[FloatArray], pose_b: list[FloatArray], n: int, width: int) -> Any:
-    """The pose rows as one sparse block ``(m, width)`` (pose i on columns i*n..), every entry
-    of each A_i stored."""
-    rows, cols, vals = [], [], []
-    offset = 0
-    for i, (a, b) in enumerate(zip(pose_a, pose_b, strict=True)):
-        r_idx, c_idx = np.nonzero(np.ones_like(a, dtype=bool))
-        rows.append(r_idx + offset)
-        cols.append(c_idx + i * n)
-        vals.append(a.reshape(-1))
-        offset += b.shape[0]
+def _pose_rows(a: FloatArray, keep: np.ndarray) -> Any:
+    """The kept rows of every pose's ``a`` ``(N, m, n)`` as one sparse block ``(kept, N n)``,
+    pose by pose (pose i on columns i*n..), every entry of each kept row stored."""
+    n_poses, _, n = a.shape
+    pose, row = np.nonzero(keep)  # row-major: pose by pose, rows in order
+    cols = pose[:, None] * n + np.arange(n)
+    lines = np.repeat(np.arange(pose.size), n)
     return sparse.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(offset, width)
+        (a[pose, row].reshape(-1), (lines, cols.reshape(-1))), shape=(pose.size, n_poses * n)
     )
