@@ -23,7 +23,7 @@ import importlib.util
 import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, Literal
 
 COMPILED = os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0") and (
     importlib.util.find_spec("numba") is not None
@@ -32,14 +32,27 @@ COMPILED = os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0") and (
 
 _PENDING: dict[str, list[Callable[..., Any]]] = {}
 """The kernels not compiled yet, by module name."""
+_INLINE: set[Callable[..., Any]] = set()
+"""The kernels marked ``@jit(inline=True)``."""
 
 
-def jit(function: Callable[..., Any]) -> Callable[..., Any]:
-    """``function`` compiled by numba on its first call (module docstring), or unchanged."""
+def jit(function: Callable[..., Any] | None = None, *, inline: bool = False) -> Any:
+    """``function`` compiled by numba on its first call (module docstring), or unchanged.
+
+    ``@jit(inline=True)`` marks a small helper that kernels call once per sample or row:
+    numba then inlines its code into every kernel that calls it (``inline="always"``)
+    instead of calling it, which saves the call and the reference counting of every array
+    passed (on ``self_motion``'s samples, a third of the kernel's time); the operations,
+    and so the numbers, are the same.
+    """
+    if function is None:
+        return lambda f: jit(f, inline=inline)
     if not COMPILED:
         return function
     module_name = function.__module__
     _PENDING.setdefault(module_name, []).append(function)
+    if inline:
+        _INLINE.add(function)
     name = function.__name__
     target: list[Callable[..., Any]] = []
 
@@ -73,7 +86,8 @@ def compile_module(module_name: str) -> None:
             compile_module(source)
             setattr(module, key, getattr(sys.modules[source], value.__name__))
     for function in functions:
-        setattr(module, function.__name__, numba.njit(cache=True)(function))
+        inline: Literal["always", "never"] = "always" if function in _INLINE else "never"
+        setattr(module, function.__name__, numba.njit(cache=True, inline=inline)(function))
 
 
 def compile_all() -> None:

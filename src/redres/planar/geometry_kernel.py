@@ -28,7 +28,7 @@ import math
 from redres.core.compiled import jit
 
 
-@jit
+@jit(inline=True)
 def joint_positions(q, lengths, base_x, base_y, count, xs, ys):
     """Joints ``p_0 .. p_count`` into ``xs``, ``ys`` ``(count + 1,)`` [m] of configuration
     ``q`` [rad]; returns the angle of link ``count``, :math:`\\alpha = \\sum_{j < count} q_j`."""
@@ -48,7 +48,7 @@ def joint_positions(q, lengths, base_x, base_y, count, xs, ys):
     return angle
 
 
-@jit
+@jit(inline=True)
 def point_clearance(xs, ys, link, fraction, cx, cy, radius):
     """Clearance [m] of the point at ``fraction`` of link ``link`` (from 1) from a disc."""
     x0 = xs[link - 1]
@@ -58,7 +58,7 @@ def point_clearance(xs, ys, link, fraction, cx, cy, radius):
     return math.sqrt(dx * dx + dy * dy) - radius
 
 
-@jit
+@jit(inline=True)
 def link_clearance(xs, ys, link, cx, cy, radius):
     """Clearance [m] of link ``link``'s segment from a disc (its closest point's)."""
     ax = xs[link - 1]
@@ -73,7 +73,7 @@ def link_clearance(xs, ys, link, cx, cy, radius):
     return math.sqrt(dx * dx + dy * dy) - radius
 
 
-@jit
+@jit(inline=True)
 def clearances(xs, ys, point_links, fractions, links, centers, radii, out):
     """Every control point's, then every clearance link's clearance from every disc
     (point-major), into ``out`` [m]; ``centers`` ``(2 o,)`` holds x, y per disc."""

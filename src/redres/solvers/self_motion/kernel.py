@@ -119,7 +119,7 @@ def continuous(q, reference, limits, has_limits):
         _continuous_row(q, p, reference, limits, has_limits)
 
 
-@jit
+@jit(inline=True)
 def _continuous_row(q, p, reference, limits, has_limits):
     """make_continuous for row p of q."""
     for j in range(q.shape[1]):
