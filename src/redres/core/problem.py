@@ -174,7 +174,11 @@ class Problem(ABC):
         """The name of the pair nearest its own d0 in one configuration's ``clearances``, or
         ``""`` when the pairs are not named."""
         values = np.asarray(clearances, dtype=float).reshape(-1)
-        names = self.clearance_pair_names() if values.size else []
+        # Asked at every pose's record, the names of a (frozen) problem never change.
+        memo: dict[str, list[str]] = self.__dict__.setdefault("_pair_names_memo", {})
+        if values.size and "names" not in memo:
+            memo["names"] = self.clearance_pair_names()
+        names = memo["names"] if values.size else []
         if len(names) != values.size or not names:
             return ""
         return names[int(np.argmin(values - self.clearance_floors))]

@@ -120,7 +120,7 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
     """Record of a pose: errors, clearance and whether every constraint holds strictly."""
     q = np.asarray(outcome.q, dtype=float)
     errors, clearance, met = step.check(q)
-    min_clearance = float(np.min(clearance)) if clearance.size else float("inf")
+    min_clearance = float(clearance.min()) if clearance.size else float("inf")
     pair = step.problem.binding_pair(clearance)
     message = outcome.message
     jump = _absurd_step(step, q)
@@ -137,7 +137,7 @@ def describe_step(step: StepProblem, outcome: StepOutcome, wall_time_s: float) -
         position_error_m=float(errors[0]),
         orientation_error_rad=float(errors[1]),
         min_clearance_m=min_clearance,
-        step_l1=float(np.sum(np.abs(q - step.q_prev))),
+        step_l1=float(np.abs(q - step.q_prev).sum()),
         evaluations=outcome.evaluations,
         iterations=outcome.iterations,
         wall_time_s=wall_time_s,
@@ -153,20 +153,31 @@ def _absurd_step(step: StepProblem, q: FloatArray) -> str:
     a larger step is a method diverging (a gain too large), not a way to meet the pose.
     """
     delta = np.abs(q - np.asarray(step.q_prev, dtype=float))
-    largest = np.full(delta.shape, np.pi)
-    limits = step.problem.robot.joint_limits
-    if limits is not None:
-        span = np.asarray(limits, dtype=float)
-        finite = np.isfinite(span).all(axis=1)
-        largest[finite] = span[finite, 1] - span[finite, 0]
-    over = np.flatnonzero(~(delta <= largest + 1e-9))  # a NaN step is over too
-    if not over.size:
+    largest = _largest_steps(step.problem)
+    within = delta <= largest + 1e-9  # a NaN step is over too
+    if within.all():
         return ""
+    over = np.flatnonzero(~within)
     j = int(over[0])
     return (
         f"joint {j + 1} stepped {delta[j]:.4g} rad, more than the {largest[j]:.4g} rad any pose "
         "needs (the method diverged: a smaller gain or step may help)"
     )
+
+
+def _largest_steps(problem: Problem) -> FloatArray:
+    """Per joint, the largest step any pose needs [rad]: π, or a limited joint's range;
+    remembered on the (frozen) problem, which is asked at every pose's record."""
+    memo: dict[str, FloatArray] = problem.__dict__.setdefault("_largest_steps_memo", {})
+    if "largest" not in memo:
+        largest = np.full(problem.n_joints, np.pi)
+        limits = problem.robot.joint_limits
+        if limits is not None:
+            span = np.asarray(limits, dtype=float)
+            finite = np.isfinite(span).all(axis=1)
+            largest[finite] = span[finite, 1] - span[finite, 0]
+        memo["largest"] = largest
+    return memo["largest"]
 
 
 def describe_target(target: FloatArray) -> str:

@@ -137,12 +137,15 @@ def pack(
     target = np.asarray(target, dtype=float)
     # The same NumPy expressions as SelfMotion.branch, so the same bits.
     phi = target[..., 2]
-    tx, ty = length * np.cos(phi), length * np.sin(phi)
+    wrist = np.empty(target.shape)  # filled column by column: np.stack costs more, per pose
+    wrist[..., 0] = target[..., 0] - length * np.cos(phi)
+    wrist[..., 1] = target[..., 1] - length * np.sin(phi)
+    wrist[..., 2] = phi
     return PackedPose(
         problem=pack_problem(motion, problem, tie_break, tie_weight),
         reference=np.array(reference, dtype=float),  # a copy, as pack_bounds makes
         bounds=pack_bounds(lower, upper, reference),
-        wrist=np.stack([target[..., 0] - tx, target[..., 1] - ty, phi], axis=-1),
+        wrist=wrist,
     )
 
 
