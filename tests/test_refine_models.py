@@ -45,7 +45,7 @@ def test_all_feasible_agrees_with_feasible_near_the_boundary(paper_problem: Prob
     # feasible and some do not, so both answers are exercised.
     moves = np.random.default_rng(7).normal(0.0, 1e-4, solved.shape)
     path = solved + moves
-    batch = model.all_feasible(path)
+    batch = model.all_feasible(path, np.arange(path.shape[0]))
     one_by_one = [model.feasible(i, q) for i, q in enumerate(path)]
     assert batch.tolist() == one_by_one
     assert 0 < batch.sum() < batch.size
@@ -63,3 +63,15 @@ def test_pose_rows_keep_the_pose_order_and_their_columns() -> None:
         ]
     )
     np.testing.assert_array_equal(block, expected)
+
+
+def test_all_correct_is_every_pose_s_correction_bit_for_bit(
+    paper_problem: Problem, rng: np.random.Generator
+) -> None:
+    model = PlanarPoseModel(paper_problem)
+    poses = np.array([0, 3, 7, 50, 119])
+    q = np.asarray(paper_problem.initial_joints) + rng.normal(0.0, 0.5, (poses.size, 4))
+    delta = rng.normal(0.0, 1e-2, q.shape)
+    batch = model.all_correct(poses, q, delta)
+    for k, i in enumerate(poses):
+        np.testing.assert_array_equal(batch[k], model.correct(int(i), q[k], delta[k]))

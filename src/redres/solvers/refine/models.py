@@ -101,15 +101,41 @@ class PlanarPoseModel:
             b.append(np.maximum(values - problem.min_distance - CLEARANCE_MARGIN, 0.0))
         return np.concatenate(a, axis=1), np.concatenate(b, axis=1)
 
-    def all_feasible(self, path: FloatArray) -> np.ndarray:
-        """:meth:`feasible` of every pose of ``path`` ``(N, n)`` ``(N,)``, vectorised."""
+    def all_feasible(self, q: FloatArray, poses: np.ndarray) -> np.ndarray:
+        """:meth:`feasible` of configurations ``q`` ``(k, n)`` at poses ``poses`` ``(k,)``
+        (0-based), ``(k,)``, vectorised for a planar arm."""
         problem = self.problem
         if not isinstance(problem, PlanarProblem):
-            return np.array([self.feasible(i, q) for i, q in enumerate(path)], dtype=bool)
-        path = np.asarray(path, dtype=float)
-        constraints = problem.constraints(path, problem.targets[: path.shape[0]])
-        inside = np.all((path >= self.lower) & (path <= self.upper), axis=-1)
+            return np.array(
+                [self.feasible(i, c) for i, c in zip(poses, q, strict=True)], dtype=bool
+            )
+        q = np.asarray(q, dtype=float)
+        constraints = problem.constraints(q, problem.targets[poses])
+        inside = np.all((q >= self.lower) & (q <= self.upper), axis=-1)
         return np.asarray(np.all(constraints <= 0.0, axis=-1) & inside)
+
+    def all_correct(self, poses: np.ndarray, q: FloatArray, delta: FloatArray) -> FloatArray:
+        """:meth:`correct` of configurations ``q`` ``(k, n)`` at poses ``poses`` ``(k,)``
+        moved by ``delta``, the same numbers; the kinematics vectorised for a planar arm."""
+        problem = self.problem
+        robot = problem.robot
+        if not isinstance(problem, PlanarProblem) or not isinstance(robot, PlanarRobot):
+            return np.array(
+                [self.correct(i, c, d) for i, c, d in zip(poses, q, delta, strict=True)]
+            )
+        targets = problem.targets[poses]
+        moved = q + delta
+        both = np.concatenate([q, moved])
+        diff = np.concatenate([targets, targets]) - robot.end_effector_pose(both)
+        r = np.concatenate([diff[:, :2], wrap_to_pi(diff[:, 2:])], axis=-1)
+        jac = robot.jacobian(both)
+        k = q.shape[0]
+        out = np.empty_like(moved)
+        for i in range(k):  # lstsq solves one system at a time
+            predicted = r[i] - jac[i] @ delta[i]
+            step = np.linalg.lstsq(jac[k + i], r[k + i] - predicted, rcond=1e-10)[0]
+            out[i] = moved[i] + step
+        return out
 
     def residual(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Task residual and its Jacobian (r(q + δ) ≈ r - Jδ)."""

@@ -50,8 +50,9 @@ class PoseModel(Protocol):
     """What the refinement needs of each pose of a problem.
 
     A model may also have ``all_rows(path)`` (every pose's :meth:`rows`, ``(N, m, n)`` and
-    ``(N, m)``, rows ``0 δ <= ∞`` padding the shorter) and ``all_feasible(path)`` (every
-    pose's :meth:`feasible`, ``(N,)``), the same answers computed for the whole path at once
+    ``(N, m)``, rows ``0 δ <= ∞`` padding the shorter), ``all_feasible(q, poses)`` and
+    ``all_correct(poses, q, delta)`` (:meth:`feasible` and :meth:`correct` of configurations
+    ``(k, n)`` at poses ``(k,)``): the same answers for many poses at once
     (:class:`~redres.solvers.refine.models.PlanarPoseModel`); else the poses are asked one by
     one.
     """
@@ -113,7 +114,7 @@ def refine_path(
     total = path_total(start, path, norm)
     if norm not in (1, "inf"):
         return Refinement(path, total, total, 0, 0, "2-norm: no linear model, not refined")
-    if not np.all(_all_feasible(model, path)) or not _box_ok(start, path, box):
+    if not np.all(_all_feasible(model, path, np.arange(n_poses))) or not _box_ok(start, path, box):
         return Refinement(path, total, total, 0, 0, "start not feasible: returned unchanged")
     motion = joint_step_operator(n_poses, n)
 
@@ -138,12 +139,22 @@ def _all_rows(model: PoseModel, path: FloatArray) -> tuple[FloatArray, FloatArra
     return stack_rows([model.rows(i, q) for i, q in enumerate(path)])
 
 
-def _all_feasible(model: PoseModel, path: FloatArray) -> np.ndarray:
-    """Every pose's feasibility (the model's ``all_feasible`` if it has one)."""
+def _all_feasible(model: PoseModel, q: FloatArray, poses: np.ndarray) -> np.ndarray:
+    """Feasibility of ``q`` ``(k, n)`` at ``poses`` (the model's ``all_feasible`` if it has
+    one)."""
     batched = getattr(model, "all_feasible", None)
     if batched is not None:
-        return np.asarray(batched(path), dtype=bool)
-    return np.array([model.feasible(i, q) for i, q in enumerate(path)], dtype=bool)
+        return np.asarray(batched(q, poses), dtype=bool)
+    return np.array([model.feasible(int(i), c) for i, c in zip(poses, q, strict=True)], dtype=bool)
+
+
+def _all_correct(model: PoseModel, poses: np.ndarray, q: FloatArray, d: FloatArray) -> FloatArray:
+    """The correction of ``q`` ``(k, n)`` moved by ``d`` at ``poses`` (the model's
+    ``all_correct`` if it has one)."""
+    batched = getattr(model, "all_correct", None)
+    if batched is not None:
+        return np.asarray(batched(poses, q, d), dtype=float)
+    return np.array([model.correct(int(i), c, m) for i, c, m in zip(poses, q, d, strict=True)])
 
 
 def stack_rows(rows: list[tuple[FloatArray, FloatArray]]) -> tuple[FloatArray, FloatArray]:
@@ -168,23 +179,25 @@ def _box_ok(start: FloatArray, path: FloatArray, box: FloatArray | None) -> bool
 
 def _feasible_move(model: PoseModel, path: FloatArray, delta: FloatArray) -> FloatArray:
     """``path + delta``; a pose that fails its true constraints tries the second-order
-    correction, then halves its own move."""
+    correction, then halves its own move. Each pose on its own, but round by round: every
+    pending pose's try at once."""
     out = path.copy()
-    moved = path + delta
-    whole = _all_feasible(model, moved)  # the first try of every pose, in one call
-    for i in range(path.shape[0]):
-        d = delta[i]
-        for attempt in range(_HALVINGS + 1):
-            if not np.any(d):
-                break
-            if whole[i] if attempt == 0 else model.feasible(i, path[i] + d):
-                out[i] = moved[i] if attempt == 0 else path[i] + d
-                break
-            corrected = model.correct(i, path[i], d)
-            if model.feasible(i, corrected):
-                out[i] = corrected
-                break
-            d = d / 2.0
+    d = np.array(delta, dtype=float)
+    pending = np.flatnonzero(np.any(d, axis=1))
+    for _ in range(_HALVINGS + 1):
+        if not pending.size:
+            break
+        moved = path[pending] + d[pending]
+        ok = _all_feasible(model, moved, pending)
+        out[pending[ok]] = moved[ok]
+        rest = pending[~ok]
+        if rest.size:
+            corrected = _all_correct(model, rest, path[rest], d[rest])
+            fixed = _all_feasible(model, corrected, rest)
+            out[rest[fixed]] = corrected[fixed]
+            rest = rest[~fixed]
+        d[rest] = d[rest] / 2.0
+        pending = rest[np.any(d[rest], axis=1)]
     return out
 
 
