@@ -290,6 +290,50 @@ def test_bound_is_below_every_methods_verified_total(method: str) -> None:
         assert "no lower bound" in run.summary["lower_bound"]["reason"]
 
 
+def test_bound_of_four_turns_is_below_the_verified_total_and_above_the_displacement() -> None:
+    """paper-circle run four times (480 poses): the branch-and-bound's layers keep their
+    spacing, so its bound is proven below the dynamic programme's verified total and well
+    above the displacement bound (which a graph of 7 layers 69 poses apart fell below)."""
+    scenario = parse_scenario(paper_text(480))
+    # two rounds' work (one per problem): the test checks the bound, not its budget
+    run = redres.run_scenario(scenario, "dynamic_programming", {"bound_work_per_pose": 2e5})
+    assert run.verification.ok
+    total, block = run.summary["total_displacement_l1"], run.summary["lower_bound"]
+    tolerant = block["branch_and_bound"]
+    assert tolerant["layers"] == 27 and block["exact_tracking"]["layers"] == 40
+    assert run.summary["lower_bound_l1"] == tolerant["lower_bound_l1"] <= total
+    assert run.summary["lower_bound_l1"] > 1.5 * block["displacement_bound_l1"]
+    assert "note" not in block
+
+
+def test_layers_keep_their_spacing_so_a_rounds_work_grows_with_the_poses() -> None:
+    """One round of the tolerance bound on one, two and four turns of paper-circle: the
+    layers (7, 14, 27) and the round's work grow in proportion to the poses, not faster."""
+    rounds = {}
+    for steps in (120, 240, 480):
+        problem = _planar(paper_text(steps))
+        rounds[steps] = planar_branch_and_bound(problem, 1e3, False, 0.0, np.inf, work=1.0)
+    assert [rounds[s]["layers"] for s in (120, 240, 480)] == [7, 14, 27]
+    per_pose = [rounds[s]["work"] / s for s in (120, 240, 480)]
+    assert max(per_pose) <= 1.3 * min(per_pose)
+
+
+def test_a_bound_below_the_displacement_bound_says_so() -> None:
+    """A graph whose layers lie far apart (69 poses of a four-turn circle) ends below the
+    displacement bound: the displacement bound is reported, and a note says why."""
+    scenario = parse_scenario(paper_text(480))
+    problem = kind_of(scenario).build_problem(scenario)
+    info = lower_bound_info(problem, 59.7, 0.01, np.inf, stride=69, work=1.0)
+    assert info["branch_and_bound"]["lower_bound_l1"] <= info["displacement_bound_l1"]
+    assert info["lower_bound_l1"] == info["displacement_bound_l1"]
+    assert info["method"].startswith("tool displacement")
+    assert "not above the displacement bound" in info["note"]
+    from redres.cli.run import bound_line
+
+    summary = {"lower_bound_l1": info["lower_bound_l1"], "gap": 0.5, "lower_bound": info}
+    assert info["note"] in bound_line(summary)
+
+
 def test_work_budget_gives_the_same_bound_on_every_run() -> None:
     """The work budget stops at a count of box distances, not a time: the same round, the
     same bound, whatever the machine's load (a time budget would not repeat)."""

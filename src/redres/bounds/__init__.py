@@ -43,11 +43,20 @@ DISPLACEMENT_LEFT_OUT = "clearance, joint limits, the step box and the redundanc
 
 
 AUTO_LAYERS_EXACT = 10
-"""Layers of the exact-tracking bound's graph with ``stride = 0``."""
+"""Layers of the exact-tracking bound's graph with ``stride = 0`` on a path of up to
+:data:`AUTO_POSES` poses."""
 AUTO_LAYERS = 7
-"""Layers of the tolerance bound's graph with ``stride = 0``: its boxes hold part of the
-tolerance band, so each layer costs more than with exact tracking (paper-circle, 50 s:
-gap 5.7 % with 6 layers, 3.1 % with 7, 3.5 % with 8, 4.7 % with 10)."""
+"""Layers of the tolerance bound's graph with ``stride = 0`` on a path of up to
+:data:`AUTO_POSES` poses: its boxes hold part of the tolerance band, so each layer costs more
+than with exact tracking (paper-circle, 50 s: gap 5.7 % with 6 layers, 3.1 % with 7, 3.5 %
+with 8, 4.7 % with 10)."""
+AUTO_POSES = 120
+"""Poses up to which ``stride = 0`` keeps the layers' count; a longer path keeps their
+spacing, ``ceil(AUTO_POSES / layers)`` poses a layer (18 with the tolerance, 12 exact), so
+the layers, a round's work and the bound's budget all grow in proportion to the poses. A
+fixed count would space the layers ever wider: on paper-circle run four times (480 poses)
+7 layers are 69 poses (0.57 turns) apart, the joints turn back between them, and the bound
+fell to 22.5 rad, below the displacement bound (25.1) and 62 % under the total (59.6)."""
 
 
 def gap(total: float | None, bound: float | None) -> float | None:
@@ -55,6 +64,13 @@ def gap(total: float | None, bound: float | None) -> float | None:
     if total is None or bound is None or not math.isfinite(total) or total <= 0.0:
         return None
     return (total - bound) / total
+
+
+def auto_stride(n_poses: int, exact: bool) -> int:
+    """Poses per layer with ``stride = 0``: :data:`AUTO_LAYERS` (:data:`AUTO_LAYERS_EXACT`)
+    layers up to :data:`AUTO_POSES` poses, their spacing there on a longer path."""
+    layers = AUTO_LAYERS_EXACT if exact else AUTO_LAYERS
+    return math.ceil(min(n_poses, AUTO_POSES) / layers)
 
 
 def strided_poses(n_poses: int, stride: int) -> np.ndarray:
@@ -98,7 +114,7 @@ def planar_branch_and_bound(
     wraps = bp.wrapping(robot)
     if stride == 0:
         # Few layers: each costs the bound its boxes' widths, which the tolerance keeps wide.
-        stride = math.ceil(problem.n_poses / (AUTO_LAYERS_EXACT if exact else AUTO_LAYERS))
+        stride = auto_stride(problem.n_poses, exact)
     poses = strided_poses(problem.n_poses, stride)
     half = np.full(3, SLACK) if exact else np.asarray(problem.tolerance, dtype=float) + SLACK
     lo, hi = bp.pose_boxes(problem.targets[poses], half)
@@ -224,6 +240,14 @@ def lower_bound_info(
             info["lower_bound_l1"] = tolerant["lower_bound_l1"]
             info["method"] = tolerant["method"]
             info["relaxation"] = "the step box left out; clearance: " + tolerant["clearance"]
+        else:
+            # The budget was spent for nothing: the summary says so, not only the numbers.
+            info["note"] = (
+                f"the branch-and-bound ended at {tolerant['lower_bound_l1']:.4f} rad"
+                f" ({tolerant['stopped']}, {tolerant['rounds']} rounds, {tolerant['layers']}"
+                f" layers), not above the displacement bound {fallback:.4f} rad, which is"
+                " reported"
+            )
     elif budget_s > 0.0 and work > 0.0:
         info["branch_and_bound"] = "not run: it needs a planar arm's closed-form self-motion"
     info["target_gap"] = gap_target

@@ -7,8 +7,9 @@ an upper bound U (a feasible total, the global method's) and a threshold :math:`
 
 * a cell whose best path through it costs at least T is dropped: every trajectory through it
   costs at least T, so after dropping, :math:`\min(T, L)` is still a bound of every trajectory;
-* every other cell is halved along its widest coordinate, which can only shrink the
-  enclosures, so the next L is at least as good;
+* other cells are halved along their widest coordinate (each layer's share of a round's
+  splits, its cells on the cheapest paths), which can only shrink the enclosures, so the next
+  L is at least as good;
 
 until :math:`(U - \min(T, L)) / U` meets the target gap, the work or the time budget ends, or
 the cells reach their cap. The work budget counts box-to-box distances (the dense passes over
@@ -27,6 +28,15 @@ import numpy as np
 from redres.bounds.boxes import Layer, box_paths
 from redres.bounds.planar import Enclosure
 from redres.core.robot import FloatArray
+
+SPLITS_PER_LAYER = 36
+"""Default cells halved per round and layer (at least 256 a round): a round's work grows with
+the layers, so its splits do too, and a long path's layers are refined as fast as a short
+one's (paper-circle's 7 layers: 256 a round)."""
+
+CELLS_PER_LAYER = 30_000
+"""Default cap of live cells per layer (at least 200,000 in all): the cap bounds the memory,
+and a long path's layers may hold as many cells as a short one's."""
 
 Encloser = Callable[[int, np.ndarray, FloatArray, FloatArray], Enclosure]
 """``enclose(i, branch, lo, hi)``: the joints' enclosure of cells ``(K,)``, ``(K, d)``,
@@ -107,6 +117,11 @@ def initial_cells(ranges: list[FloatArray], counts: np.ndarray, branches: int = 
     return out
 
 
+def _smallest(values: FloatArray, k: int) -> float:
+    """The k-th smallest of ``values`` (∞ if there are at most k)."""
+    return float(np.partition(values, k - 1)[k - 1]) if values.size > k else np.inf
+
+
 def refine_bound(
     start: FloatArray,
     cells: list[Cells],
@@ -115,7 +130,7 @@ def refine_bound(
     upper: float,
     gap: float,
     budget_s: float,
-    max_cells: int = 200_000,
+    max_cells: int | None = None,
     splits: int | None = None,
     threshold: float | None = None,
     scale: FloatArray | None = None,
@@ -131,10 +146,12 @@ def refine_bound(
         upper: U, a feasible total [rad] (the gap is measured against it).
         gap: the target (U − bound) / U.
         budget_s: time budget [s]; a round started is finished.
-        max_cells: most live cells over all poses; the refinement stops there.
-        splits: most cells halved per round (default 8 per layer, at least 256): those on
-            the cheapest paths, which hold the bound down; halving every live cell would spend
-            the time on cells far above the bound.
+        max_cells: most live cells over all poses; the refinement stops there (default
+            :data:`CELLS_PER_LAYER` per layer, at least 200,000).
+        splits: most cells halved per round (default :data:`SPLITS_PER_LAYER` per layer, at
+            least 256), an equal share in each layer: its cells on the cheapest paths, which
+            hold the bound down; halving every live cell would spend the time on cells far
+            above the bound.
         threshold: T of the module docstring (default U).
         scale: ``(d,)`` weights of the coordinates' widths when choosing the one to halve
             (default 1 each).
@@ -142,6 +159,8 @@ def refine_bound(
             finished.
     """
     clock = time.perf_counter()
+    if max_cells is None:
+        max_cells = max(200_000, CELLS_PER_LAYER * len(cells))
     cut = upper if threshold is None else min(threshold, upper)
     best = -np.inf
     history: list[float] = []
@@ -184,16 +203,20 @@ def refine_bound(
             history[-1] = best
             stopped = "gap met" if upper - best <= gap * upper else "no feasible cell"
             break
-        room = min(max_cells - total, max(256, 8 * len(cells)) if splits is None else splits)
+        per_round = max(256, SPLITS_PER_LAYER * len(cells)) if splits is None else splits
+        room = min(max_cells - total, per_round)
         if room <= 0:
             stopped = "cell cap"
             break
-        limit = np.inf
-        if room < total:
-            # Halve the cells on the cheapest paths first: they hold the bound down.
-            limit = float(np.partition(np.concatenate(through), room - 1)[room - 1])
+        # Halve each layer's cells on the cheapest paths first: they hold the bound down. A
+        # share per layer, not the cheapest over all layers: on a long path those crowd into
+        # a few layers (the first, from the one initial point), whose halving raises the
+        # bound little (paper-circle run four times, 1.3e9 distances: 48.5 rad against 46.4).
+        quota = max(1, room // len(cells))
         weights = np.ones(cells[0].lo.shape[1]) if scale is None else scale
-        cells[:] = [c.halve(t <= limit, weights) for c, t in zip(cells, through, strict=True)]
+        cells[:] = [
+            c.halve(t <= _smallest(t, quota), weights) for c, t in zip(cells, through, strict=True)
+        ]
     return Refinement(
         float(best),
         rounds,

@@ -144,9 +144,10 @@ def bound_line(s: dict[str, Any]) -> str:
     block = s.get("lower_bound") or {}
     if bound is None or gap is None:
         return f"  lower bound      none: {block.get('reason', 'not computed')}"
+    note = f"; {block['note']}" if block.get("note") else ""
     return (
         f"  lower bound      {bound:.4f} rad proven, gap {100.0 * gap:.2f} % "
-        f"({block.get('method', '')})"
+        f"({block.get('method', '')}{note})"
     )
 
 
