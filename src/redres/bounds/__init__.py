@@ -56,7 +56,7 @@ spacing, ``ceil(AUTO_POSES / layers)`` poses a layer (18 with the tolerance, 12 
 the layers, a round's work and the bound's budget all grow in proportion to the poses. A
 fixed count would space the layers ever wider: on paper-circle run four times (480 poses)
 7 layers are 69 poses (0.57 turns) apart, the joints turn back between them, and the bound
-fell to 22.5 rad, below the displacement bound (25.1) and 62 % under the total (59.6)."""
+is 22.5 rad, below the displacement bound (25.1) and 62 % under the total (59.6)."""
 
 
 def gap(total: float | None, bound: float | None) -> float | None:
