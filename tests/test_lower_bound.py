@@ -293,7 +293,7 @@ def test_bound_is_below_every_methods_verified_total(method: str) -> None:
 def test_bound_of_four_turns_is_below_the_verified_total_and_above_the_displacement() -> None:
     """paper-circle run four times (480 poses): the branch-and-bound's layers keep their
     spacing, so its bound is proven below the dynamic programme's verified total and well
-    above the displacement bound (which a graph of 7 layers 69 poses apart fell below)."""
+    above the displacement bound (which a graph of 7 layers 69 poses apart falls below)."""
     scenario = parse_scenario(paper_text(480))
     # two rounds' work (one per problem): the test checks the bound, not its budget
     run = redres.run_scenario(scenario, "dynamic_programming", {"bound_work_per_pose": 2e5})
