@@ -191,7 +191,8 @@ class DynamicProgrammingOptions:
         bound_time_s: time budget of the lower bound's branch-and-bound [s] on top of the
             work budget (inf: none; 0: only the tool-displacement bound).
         bound_stride: poses per edge of the bound's graph (1: every pose; 0: 7 layers with
-            the tolerance, 10 with exact tracking).
+            the tolerance, 10 with exact tracking, on up to 120 poses; beyond, a layer every
+            18 poses, 12 with exact tracking).
         bound_cells: initial cells per turn of the redundant coordinates, per branch.
     """
 
