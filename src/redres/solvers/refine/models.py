@@ -20,6 +20,8 @@ already past a facet may not go further past it). The true constraints decide in
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from redres.core.angles import wrap_to_pi
@@ -28,7 +30,6 @@ from redres.core.robot import FloatArray
 from redres.planar.problem import PlanarProblem
 from redres.planar.robot import PlanarRobot
 from redres.solvers.baselines.gradients import clearance_jacobian, task_error, task_jacobian
-from redres.solvers.refine.slp import stack_rows
 
 
 def fibonacci_directions(count: int) -> FloatArray:
@@ -55,8 +56,9 @@ RHO = covering_cosine(DIRECTIONS)
 """Polytope radius as a fraction of the ball's (0.9435 with 64 directions)."""
 
 
-class PlanarPoseModel:
-    """:class:`~redres.solvers.refine.slp.PoseModel` of a planar problem."""
+class PoseModelBase:
+    """The per-pose answers of a :class:`~redres.solvers.refine.slp.PoseModel` with a
+    per-component box tolerance; :class:`SpatialPoseModel` changes the rows and residual."""
 
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
@@ -78,64 +80,6 @@ class PlanarPoseModel:
             a.append(-grad)
             b.append(np.maximum(values - problem.min_distance - CLEARANCE_MARGIN, 0.0))
         return np.vstack(a), np.concatenate(b)
-
-    def all_rows(self, path: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """:meth:`rows` of every pose of ``path`` ``(N, n)`` at once, the same numbers: ``A``
-        ``(N, m, n)`` and ``b`` ``(N, m)``; vectorised over the poses for a planar arm (a
-        pose's rows cost tens of NumPy calls, and an LP needs every pose's)."""
-        problem = self.problem
-        robot = problem.robot
-        if not isinstance(problem, PlanarProblem) or not isinstance(robot, PlanarRobot):
-            return stack_rows([self.rows(i, q) for i, q in enumerate(path)])
-        path = np.asarray(path, dtype=float)
-        # task_residual per pose: x_d - f(q), the angle wrapped to [-pi, pi).
-        diff = problem.targets[: path.shape[0]] - robot.end_effector_pose(path)
-        e = np.concatenate([diff[:, :2], wrap_to_pi(diff[:, 2:])], axis=-1)
-        jac = robot.jacobian(path)
-        tol = np.asarray(problem.tolerance, dtype=float)
-        a = [-jac, jac]
-        b = [np.maximum(tol - e, 0.0), np.maximum(tol + e, 0.0)]
-        values, grad = problem.clearance_jacobians(path)
-        if values.shape[-1]:
-            a.append(-grad)
-            b.append(np.maximum(values - problem.min_distance - CLEARANCE_MARGIN, 0.0))
-        return np.concatenate(a, axis=1), np.concatenate(b, axis=1)
-
-    def all_feasible(self, q: FloatArray, poses: np.ndarray) -> np.ndarray:
-        """:meth:`feasible` of configurations ``q`` ``(k, n)`` at poses ``poses`` ``(k,)``
-        (0-based), ``(k,)``, vectorised for a planar arm."""
-        problem = self.problem
-        if not isinstance(problem, PlanarProblem):
-            return np.array(
-                [self.feasible(i, c) for i, c in zip(poses, q, strict=True)], dtype=bool
-            )
-        q = np.asarray(q, dtype=float)
-        constraints = problem.constraints(q, problem.targets[poses])
-        inside = np.all((q >= self.lower) & (q <= self.upper), axis=-1)
-        return np.asarray(np.all(constraints <= 0.0, axis=-1) & inside)
-
-    def all_correct(self, poses: np.ndarray, q: FloatArray, delta: FloatArray) -> FloatArray:
-        """:meth:`correct` of configurations ``q`` ``(k, n)`` at poses ``poses`` ``(k,)``
-        moved by ``delta``, the same numbers; the kinematics vectorised for a planar arm."""
-        problem = self.problem
-        robot = problem.robot
-        if not isinstance(problem, PlanarProblem) or not isinstance(robot, PlanarRobot):
-            return np.array(
-                [self.correct(i, c, d) for i, c, d in zip(poses, q, delta, strict=True)]
-            )
-        targets = problem.targets[poses]
-        moved = q + delta
-        both = np.concatenate([q, moved])
-        diff = np.concatenate([targets, targets]) - robot.end_effector_pose(both)
-        r = np.concatenate([diff[:, :2], wrap_to_pi(diff[:, 2:])], axis=-1)
-        jac = robot.jacobian(both)
-        k = q.shape[0]
-        out = np.empty_like(moved)
-        for i in range(k):  # lstsq solves one system at a time
-            predicted = r[i] - jac[i] @ delta[i]
-            step = np.linalg.lstsq(jac[k + i], r[k + i] - predicted, rcond=1e-10)[0]
-            out[i] = moved[i] + step
-        return out
 
     def residual(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Task residual and its Jacobian (r(q + δ) ≈ r - Jδ)."""
@@ -159,7 +103,63 @@ class PlanarPoseModel:
         return bool(np.all(constraints <= 0.0) and inside)
 
 
-class SpatialPoseModel(PlanarPoseModel):
+class PlanarPoseModel(PoseModelBase):
+    """:class:`~redres.solvers.refine.slp.PoseModel` of a planar problem, with the batched
+    answers the refinement asks for every pose at once."""
+
+    def _planar(self) -> tuple[PlanarProblem, PlanarRobot]:
+        """The problem and robot as the planar kind's (a box tolerance is the planar kind's)."""
+        problem = cast(PlanarProblem, self.problem)
+        return problem, cast(PlanarRobot, problem.robot)
+
+    def all_rows(self, path: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`rows` of every pose of ``path`` ``(N, n)`` at once, the same numbers: ``A``
+        ``(N, m, n)`` and ``b`` ``(N, m)``; vectorised over the poses for a planar arm (a
+        pose's rows cost tens of NumPy calls, and an LP needs every pose's)."""
+        problem, robot = self._planar()
+        path = np.asarray(path, dtype=float)
+        # task_residual per pose: x_d - f(q), the angle wrapped to [-pi, pi).
+        diff = problem.targets[: path.shape[0]] - robot.end_effector_pose(path)
+        e = np.concatenate([diff[:, :2], wrap_to_pi(diff[:, 2:])], axis=-1)
+        jac = robot.jacobian(path)
+        tol = np.asarray(problem.tolerance, dtype=float)
+        a = [-jac, jac]
+        b = [np.maximum(tol - e, 0.0), np.maximum(tol + e, 0.0)]
+        values, grad = problem.clearance_jacobians(path)
+        if values.shape[-1]:
+            a.append(-grad)
+            b.append(np.maximum(values - problem.min_distance - CLEARANCE_MARGIN, 0.0))
+        return np.concatenate(a, axis=1), np.concatenate(b, axis=1)
+
+    def all_feasible(self, q: FloatArray, poses: np.ndarray) -> np.ndarray:
+        """:meth:`feasible` of configurations ``q`` ``(k, n)`` at poses ``poses`` ``(k,)``
+        (0-based), ``(k,)``, vectorised for a planar arm."""
+        problem, _ = self._planar()
+        q = np.asarray(q, dtype=float)
+        constraints = problem.constraints(q, problem.targets[poses])
+        inside = np.all((q >= self.lower) & (q <= self.upper), axis=-1)
+        return np.asarray(np.all(constraints <= 0.0, axis=-1) & inside)
+
+    def all_correct(self, poses: np.ndarray, q: FloatArray, delta: FloatArray) -> FloatArray:
+        """:meth:`correct` of configurations ``q`` ``(k, n)`` at poses ``poses`` ``(k,)``
+        moved by ``delta``, the same numbers; the kinematics vectorised for a planar arm."""
+        problem, robot = self._planar()
+        targets = problem.targets[poses]
+        moved = q + delta
+        both = np.concatenate([q, moved])
+        diff = np.concatenate([targets, targets]) - robot.end_effector_pose(both)
+        r = np.concatenate([diff[:, :2], wrap_to_pi(diff[:, 2:])], axis=-1)
+        jac = robot.jacobian(both)
+        k = q.shape[0]
+        out = np.empty_like(moved)
+        for i in range(k):  # lstsq solves one system at a time
+            predicted = r[i] - jac[i] @ delta[i]
+            step = np.linalg.lstsq(jac[k + i], r[k + i] - predicted, rcond=1e-10)[0]
+            out[i] = moved[i] + step
+        return out
+
+
+class SpatialPoseModel(PoseModelBase):
     """:class:`~redres.solvers.refine.slp.PoseModel` of a spatial problem (module docstring)."""
 
     def residual(self, index: int, q: FloatArray) -> tuple[FloatArray, FloatArray]:
