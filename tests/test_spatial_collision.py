@@ -183,6 +183,47 @@ def test_hull_clearances_are_conservative_and_capped_the_same_way_everywhere() -
         assert np.all(row <= reference + 1e-7)  # hulls hold their meshes
 
 
+@pytest.mark.parametrize("mesh_as", ["convex_hull", "mesh"])
+def test_the_verdict_of_a_batch_is_that_of_its_clearances(mesh_as: str) -> None:
+    """clear_of (bounds below the floor only, a configuration's queries stopped at its first
+    pair below) decides as every clearance against the floor, for a scalar floor and the
+    pairs' own, on batches where both verdicts occur."""
+    _, problem = _cell_problem(mesh_as)
+    rng = np.random.default_rng(21)
+    qs = _random_configurations(problem, rng, 96)
+    values = problem.clearances(qs)
+    floors = problem.clearance_floors
+    for floor in (0.0, problem.min_distance, 0.5 * problem.min_distance, floors):
+        expected = np.all(values >= floor, axis=-1)
+        assert 0 < expected.sum() < expected.size
+        np.testing.assert_array_equal(problem.clear_of(qs, floor), expected)
+        np.testing.assert_array_equal(problem.clear_of(qs[:4], floor), expected[:4])
+        grid = qs[:48].reshape(6, 8, -1)  # any leading shape
+        np.testing.assert_array_equal(problem.clear_of(grid, floor), expected[:48].reshape(6, 8))
+
+
+def test_a_layers_verdicts_are_those_of_every_pairs_clearance() -> None:
+    """ur5-cell: the branches of a grid of tool angles at each of a few poses are feasible
+    alike whether d0 is checked by the verdict alone (the sampled layers) or from every
+    pair's value (the per-pose search)."""
+    from redres.spatial.self_motion_param import SelfMotion, grid_points
+
+    _, problem = _cell_problem()
+    motion = SelfMotion(problem)
+    q0 = np.asarray(problem.initial_joints)
+    grid = grid_points(motion.grid_axes(180, motion.coordinates_of(q0, problem.targets[0])))
+    feasible = 0
+    for target in problem.targets[:: max(1, problem.n_poses // 5)]:
+        found = motion.unchecked(target, grid, q0)
+        every = np.ones(found.exists.shape, bool)
+        verdict = motion.confirm(found, every, verdict_only=True)
+        values = motion.confirm(found, every)
+        np.testing.assert_array_equal(verdict.feasible, values.feasible)
+        assert np.count_nonzero(values.feasible) < np.count_nonzero(values.exact)
+        feasible += int(np.count_nonzero(values.feasible))
+    assert feasible > 0
+
+
 def test_clearance_jacobian_matches_finite_differences() -> None:
     """Every pair the narrow phase computes (obstacle and link pairs, separated or not)."""
     _, problem = _cell_problem()

@@ -53,6 +53,12 @@ compiled bounds, 16 configurations of ``ur5-cell`` cost about 35 % less CPU so t
 margin test one configuration at a time, 64 about half (8 about the same)."""
 
 
+BOUND_SLACK = 1e-6
+"""[m] by which a broad-phase bound must clear a floor for :meth:`CollisionModel.clear_of` to
+skip coal's distance (the bounds hold exactly, their arithmetic differs from coal's in the last
+bits, and a configuration a solver pushed onto d0 sits right there)."""
+
+
 def import_pinocchio() -> Any:
     """The ``pinocchio`` module, or :class:`MissingExtraError` naming the ``collision`` extra."""
     try:
@@ -290,6 +296,43 @@ class CollisionModel:
                 found.append(min(pin.computeDistance(geom, gdata, pair).min_distance, caps[pair]))
             values[rows, pairs] = found
         return values.reshape(q.shape[:-1] + (self.n_pairs,))
+
+    def clear_of(self, q: FloatArray, floor: FloatArray | float) -> np.ndarray:
+        r"""Whether configurations ``(..., n)`` keep every pair at ``floor`` [m] (a scalar or
+        ``(P,)``) or more: ``np.all(clearances(q) >= floor, axis=-1)``, decided with fewer
+        distance queries. A pair whose broad-phase bound is at least its floor keeps it
+        (:math:`d_p \ge \ell_p`, and the caps lie above the floors), so only the pairs bounded
+        below their floor (plus :data:`BOUND_SLACK`) go to coal, and a configuration's queries
+        stop at its first pair below (the sampled layers need the verdict, not the values)."""
+        q = np.asarray(q, dtype=float)
+        flat = q.reshape(-1, q.shape[-1])
+        floors = np.broadcast_to(np.asarray(floor, dtype=float), (self.n_pairs,))
+        if flat.shape[0] < BATCHED_BOUNDS_FROM or np.any(self.caps < floors + BOUND_SLACK):
+            return np.all(self.clearances(q) >= floors, axis=-1)
+        rot, pos = self.chain.frames(flat)
+        # A bound from a hull's vertex against a face is the distance itself, but for its last
+        # bits (coal's are others): only a bound clear of the floor by BOUND_SLACK decides.
+        open_below = floors + BOUND_SLACK
+        rows, pairs = np.nonzero(self.lower_bounds(rot, pos) < open_below)
+        if rows.size:
+            closer = self._bounds.tighter(rot, pos, rows, pairs) < open_below[pairs]
+            rows, pairs = rows[closer], pairs[closer]
+        clear = np.ones(flat.shape[0], dtype=bool)
+        if rows.size:
+            pin, geom, gdata = self._pin, self._geom, self._gdata
+            model, data = self._model, self._data
+            configurations = self.pin_configurations(flat)
+            floor_list = floors.tolist()
+            placed = -1
+            for row, pair in zip(rows.tolist(), pairs.tolist(), strict=True):
+                if not clear[row]:  # already below a floor: its other pairs cannot clear it
+                    continue
+                if row != placed:
+                    pin.updateGeometryPlacements(model, data, geom, gdata, configurations[row])
+                    placed = row
+                if pin.computeDistance(geom, gdata, pair).min_distance < floor_list[pair]:
+                    clear[row] = False
+        return clear.reshape(q.shape[:-1])
 
     def _one(self, q: FloatArray) -> FloatArray:
         """:meth:`clearances` of one configuration with the margin test, in plain loops."""

@@ -251,6 +251,14 @@ class SpatialProblem(Problem):
         values = capsule_clearances(a, b, radii, self.obstacles)
         return values.reshape(values.shape[:-2] + (-1,))
 
+    def clear_of(self, q: FloatArray, floor: FloatArray | float) -> np.ndarray:
+        """Whether configurations ``(..., n)`` keep every clearance row at ``floor`` [m] (a
+        scalar or one per row): ``np.all(clearances(q) >= floor, axis=-1)``, with the collision
+        geometry's fewer distance queries (:meth:`CollisionModel.clear_of`)."""
+        if self.collision is not None:
+            return self.collision.clear_of(q, floor)
+        return np.all(self.clearances(q) >= floor, axis=-1)
+
     def constraints(self, q: FloatArray, target: FloatArray) -> FloatArray:
         """Constraints ``c(q) <= 0`` ``(..., 2 + k*o)``: task errors minus tolerances, d0 - d;
         with a welder's angles ``(..., 1 + w + k*o)``: position, then each angle

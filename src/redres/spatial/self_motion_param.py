@@ -131,13 +131,11 @@ class Unchecked:
 @dataclass(frozen=True)
 class States:
     """Branches of a batch of coordinate values: configurations ``(S, K, n)`` [rad], which
-    exist and lie within the limits ``(S, K)``, which also keep d0 ``(S, K)``, and the
-    smallest clearance of each ``(S, K)`` [m] (inf without obstacles)."""
+    exist and lie within the limits ``(S, K)``, and which also keep d0 ``(S, K)``."""
 
     q: FloatArray
     exact: np.ndarray
     feasible: np.ndarray
-    min_clearance: FloatArray
 
 
 class SelfMotion:
@@ -246,7 +244,7 @@ class SelfMotion:
         ``(S, n)``); coordinates outside a locked joint's limits give no branch.
         """
         found = self.unchecked(target, s, reference, warm)
-        return self.confirm(found, np.ones(found.exists.shape, bool))
+        return self.confirm(found, np.ones(found.exists.shape, bool), verdict_only=True)
 
     def unchecked(
         self,
@@ -283,13 +281,15 @@ class SelfMotion:
                 exists &= ((s[:, k] >= coord.lower) & (s[:, k] <= coord.upper))[:, None]
         return Unchecked(q, exists, np.asarray(rot), pos)
 
-    def confirm(self, found: Unchecked, which: np.ndarray) -> States:
+    def confirm(self, found: Unchecked, which: np.ndarray, verdict_only: bool = False) -> States:
         """:class:`States` of ``found``, checked where ``which`` ``(S, K)`` (elsewhere marked
-        not exact): the FK check of each branch, then the clearances of the exact ones."""
+        not exact): the FK check of each branch, then the clearances of the exact ones
+        (``verdict_only``: whether they keep d0, :meth:`SpatialProblem.clear_of`, with fewer
+        distance queries; else from every pair's clearance, :meth:`SpatialProblem.clearances`)."""
         exact = found.exists & which
         rows, cols = np.nonzero(exact)
         exact[rows, cols] = self.solver.exact(found.q[rows, cols], found.rot[rows], found.pos[rows])
-        return self._with_clearance(found.q, exact)
+        return self._with_clearance(found.q, exact, verdict_only)
 
     def representatives(
         self, q: FloatArray, reference: FloatArray
@@ -312,15 +312,19 @@ class SelfMotion:
             best_gap = np.where(better, gap, best_gap)
         return best, np.all(np.isfinite(best_gap), axis=-1)
 
-    def _with_clearance(self, q: FloatArray, exact: np.ndarray) -> States:
+    def _with_clearance(self, q: FloatArray, exact: np.ndarray, verdict_only: bool) -> States:
         problem = self.problem
-        low = np.full(exact.shape, np.inf)
         feasible = exact.copy()
         where = np.nonzero(exact)  # clearances of the branches that exist only
         if problem.has_clearance and where[0].size:
-            low[where] = np.min(problem.clearances(q[where]), axis=-1)
-            feasible &= low >= problem.min_distance
-        return States(q, exact, feasible, low)
+            if verdict_only:
+                feasible[where] = problem.clear_of(q[where], problem.min_distance)
+            else:
+                # Every pair's value, as the sequential check of a chosen branch computes it:
+                # the per-pose search (self_motion) zooms onto d0 and its choice must pass it.
+                low = np.min(problem.clearances(q[where]), axis=-1)
+                feasible[where] = low >= problem.min_distance
+        return States(q, exact, feasible)
 
     # -- grids ------------------------------------------------------------------------------
     def grid_axes(
