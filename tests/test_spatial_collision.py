@@ -224,6 +224,36 @@ def test_a_layers_verdicts_are_those_of_every_pairs_clearance() -> None:
     assert feasible > 0
 
 
+def test_a_layers_branches_keep_each_pair_at_its_own_d0() -> None:
+    """ur5-cell with its links kept 50 mm apart and 20 mm from the obstacles: a sampled branch
+    is feasible exactly when every pair keeps its own d0, as the verifier checks it, not when
+    the smallest clearance of all keeps the obstacles' d0."""
+    from redres.spatial.self_motion_param import SelfMotion, grid_points
+
+    text = (SCENARIOS / "ur5-cell.toml").read_text()
+    text = text.replace("self_min_distance = 0.01 ", "self_min_distance = 0.05 ")
+    problem = build_spatial_problem(parse_scenario(text, source="<ur5-cell test>"))
+    floors = np.asarray(problem.clearance_floors)
+    assert floors.max() == 0.05 > problem.min_distance  # the case: a pair's own d0 differs
+    motion = SelfMotion(problem)
+    q0 = np.asarray(problem.initial_joints)
+    grid = grid_points(motion.grid_axes(180, motion.coordinates_of(q0, problem.targets[0])))
+    single_d0_passes = feasible = 0
+    for target in problem.targets[:: max(1, problem.n_poses // 5)]:
+        found = motion.unchecked(target, grid, q0)
+        every = np.ones(found.exists.shape, bool)
+        for verdict_only in (True, False):
+            states = motion.confirm(found, every, verdict_only=verdict_only)
+            values = problem.clearances(states.q[states.exact])
+            expected = np.all(values >= floors, axis=-1)
+            np.testing.assert_array_equal(states.feasible[states.exact], expected)
+        lowest = values.min(axis=-1)
+        single_d0_passes += int(np.count_nonzero(~expected & (lowest >= problem.min_distance)))
+        feasible += int(np.count_nonzero(expected))
+    assert single_d0_passes > 0  # branches one d0 for every pair would have let through
+    assert feasible > 0
+
+
 def test_clearance_jacobian_matches_finite_differences() -> None:
     """Every pair the narrow phase computes (obstacle and link pairs, separated or not)."""
     _, problem = _cell_problem()

@@ -317,13 +317,15 @@ class SelfMotion:
         feasible = exact.copy()
         where = np.nonzero(exact)  # clearances of the branches that exist only
         if problem.has_clearance and where[0].size:
+            # Each pair at its own d0 (a self-collision pair's may be below the obstacles'),
+            # as the verifier checks it.
+            floors = problem.clearance_floors
             if verdict_only:
-                feasible[where] = problem.clear_of(q[where], problem.min_distance)
+                feasible[where] = problem.clear_of(q[where], floors)
             else:
                 # Every pair's value, as the sequential check of a chosen branch computes it:
                 # the per-pose search (self_motion) zooms onto d0 and its choice must pass it.
-                low = np.min(problem.clearances(q[where]), axis=-1)
-                feasible[where] = low >= problem.min_distance
+                feasible[where] = np.all(problem.clearances(q[where]) >= floors, axis=-1)
         return States(q, exact, feasible)
 
     # -- grids ------------------------------------------------------------------------------
